@@ -1,0 +1,119 @@
+//! Assembling one tick's inputs from decoded bus messages.
+
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TickSync};
+
+/// Message counters carried into telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IngestCounters {
+    /// Messages accepted.
+    pub accepted: u32,
+    /// Messages rejected (invalid flag, non-finite values, wrong direction).
+    pub rejected: u32,
+}
+
+/// The inputs of one fsw tick: the latest sample of each stream received during the tick
+/// (`None` when none arrived), and the tick boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FswInputs {
+    /// Payload gyro.
+    pub gyro: Option<GyroSample>,
+    /// Canopy and payload attitude and rates.
+    pub attitude: Option<AttitudeSample>,
+    /// Navigation fix.
+    pub nav_fix: Option<NavFix>,
+    /// Air data.
+    pub air_data: Option<AirData>,
+    /// Motor telemetry.
+    pub motor: Option<MotorTelemetry>,
+    /// Tick boundary (time of this step).
+    pub tick: TickSync,
+    /// Counters since start.
+    pub counters: IngestCounters,
+}
+
+/// Collects messages until a [`TickSync`] closes the tick.
+#[derive(Debug, Clone, Default)]
+pub struct InputAssembler {
+    pending: FswInputs,
+    counters: IngestCounters,
+}
+
+fn all_finite(values: &[f32]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+impl InputAssembler {
+    /// Empty assembler.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Count a frame that could not be decoded at all.
+    pub fn reject_frame(&mut self) {
+        self.counters.rejected = self.counters.rejected.wrapping_add(1);
+    }
+
+    /// Take one message. Returns the completed inputs when `msg` is the tick boundary.
+    pub fn push(&mut self, msg: &BusMessage) -> Option<FswInputs> {
+        let ok = match msg {
+            BusMessage::Gyro(m) if m.valid && all_finite(&m.omega_payload_body_radps) => {
+                self.pending.gyro = Some(*m);
+                true
+            }
+            BusMessage::Attitude(m)
+                if m.valid
+                    && all_finite(&m.euler_canopy_rad)
+                    && all_finite(&m.omega_canopy_body_radps)
+                    && all_finite(&m.euler_payload_rad)
+                    && all_finite(&m.omega_payload_body_radps) =>
+            {
+                self.pending.attitude = Some(*m);
+                true
+            }
+            BusMessage::NavFix(m)
+                if m.valid && all_finite(&m.position_ned_m) && all_finite(&m.velocity_ned_mps) =>
+            {
+                self.pending.nav_fix = Some(*m);
+                true
+            }
+            BusMessage::AirData(m)
+                if m.valid
+                    && all_finite(&[
+                        m.airspeed_mps,
+                        m.flight_path_angle_rad,
+                        m.heading_angle_rad,
+                        m.angle_of_attack_rad,
+                        m.sideslip_rad,
+                    ]) =>
+            {
+                self.pending.air_data = Some(*m);
+                true
+            }
+            BusMessage::Motor(m)
+                if m.valid
+                    && all_finite(&m.pulley_angle_rad)
+                    && all_finite(&m.pulley_rate_radps)
+                    && all_finite(&m.motor_current_a) =>
+            {
+                self.pending.motor = Some(*m);
+                true
+            }
+            BusMessage::Tick(t) => {
+                self.counters.accepted = self.counters.accepted.wrapping_add(1);
+                let mut done = core::mem::take(&mut self.pending);
+                done.tick = *t;
+                done.counters = self.counters;
+                return Some(done);
+            }
+            // Invalid samples, non-finite values, and fsw → plant messages arriving at the fsw.
+            _ => false,
+        };
+        if ok {
+            self.counters.accepted = self.counters.accepted.wrapping_add(1);
+        } else {
+            self.counters.rejected = self.counters.rejected.wrapping_add(1);
+        }
+        None
+    }
+}

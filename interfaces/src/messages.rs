@@ -1,0 +1,152 @@
+//! The bus envelope: header, topics, and the one enum that travels in a frame.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    ActuatorCommand, AirData, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix,
+};
+
+/// Header carried by every message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Header {
+    /// Per-topic sequence number, starting at 0 and incremented by one per message.
+    pub seq: u32,
+    /// [µs] Time of validity since release (t = 0), on the lockstep tick grid.
+    pub time_us: u64,
+}
+
+impl Header {
+    /// [s] Time of validity as seconds (f64).
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.time_us as f64 * 1e-6
+    }
+}
+
+/// Tick boundary: the plant sends one per fsw tick, after that tick's sensor messages.
+/// The fsw steps once per `TickSync` and takes its time from it (no clock is read).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TickSync {
+    /// Header; `time_us` is the time the fsw step is valid for.
+    pub header: Header,
+    /// fsw tick index since release.
+    pub tick: u64,
+}
+
+/// Every message that crosses the plant ↔ fsw boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum BusMessage {
+    /// plant → fsw: payload gyro.
+    Gyro(GyroSample),
+    /// plant → fsw: canopy and payload attitude and rates.
+    Attitude(AttitudeSample),
+    /// plant → fsw: navigation fix.
+    NavFix(NavFix),
+    /// plant → fsw: air data.
+    AirData(AirData),
+    /// plant → fsw: motor/pulley telemetry.
+    Motor(MotorTelemetry),
+    /// plant → fsw: end of this tick's inputs.
+    Tick(TickSync),
+    /// fsw → plant: actuator command.
+    Actuator(ActuatorCommand),
+    /// fsw → ground: flight-software telemetry.
+    Telemetry(FswTelemetry),
+}
+
+/// Topic of a message: its stable name in logs and its direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Topic {
+    /// `/plant/gyro`
+    Gyro,
+    /// `/plant/attitude`
+    Attitude,
+    /// `/plant/nav_fix`
+    NavFix,
+    /// `/plant/air_data`
+    AirData,
+    /// `/plant/motor`
+    Motor,
+    /// `/plant/tick`
+    Tick,
+    /// `/fsw/actuator`
+    Actuator,
+    /// `/fsw/telemetry`
+    Telemetry,
+}
+
+impl Topic {
+    /// All topics, in a fixed order.
+    pub const ALL: [Topic; 8] = [
+        Topic::Gyro,
+        Topic::Attitude,
+        Topic::NavFix,
+        Topic::AirData,
+        Topic::Motor,
+        Topic::Tick,
+        Topic::Actuator,
+        Topic::Telemetry,
+    ];
+
+    /// Stable log channel name.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Topic::Gyro => "/plant/gyro",
+            Topic::Attitude => "/plant/attitude",
+            Topic::NavFix => "/plant/nav_fix",
+            Topic::AirData => "/plant/air_data",
+            Topic::Motor => "/plant/motor",
+            Topic::Tick => "/plant/tick",
+            Topic::Actuator => "/fsw/actuator",
+            Topic::Telemetry => "/fsw/telemetry",
+        }
+    }
+
+    /// Rust type name of the payload (used as the log schema name).
+    #[must_use]
+    pub const fn type_name(self) -> &'static str {
+        match self {
+            Topic::Gyro => "interfaces::GyroSample",
+            Topic::Attitude => "interfaces::AttitudeSample",
+            Topic::NavFix => "interfaces::NavFix",
+            Topic::AirData => "interfaces::AirData",
+            Topic::Motor => "interfaces::MotorTelemetry",
+            Topic::Tick => "interfaces::TickSync",
+            Topic::Actuator => "interfaces::ActuatorCommand",
+            Topic::Telemetry => "interfaces::FswTelemetry",
+        }
+    }
+}
+
+impl BusMessage {
+    /// Topic of this message.
+    #[must_use]
+    pub const fn topic(&self) -> Topic {
+        match self {
+            BusMessage::Gyro(_) => Topic::Gyro,
+            BusMessage::Attitude(_) => Topic::Attitude,
+            BusMessage::NavFix(_) => Topic::NavFix,
+            BusMessage::AirData(_) => Topic::AirData,
+            BusMessage::Motor(_) => Topic::Motor,
+            BusMessage::Tick(_) => Topic::Tick,
+            BusMessage::Actuator(_) => Topic::Actuator,
+            BusMessage::Telemetry(_) => Topic::Telemetry,
+        }
+    }
+
+    /// Header of this message.
+    #[must_use]
+    pub const fn header(&self) -> &Header {
+        match self {
+            BusMessage::Gyro(m) => &m.header,
+            BusMessage::Attitude(m) => &m.header,
+            BusMessage::NavFix(m) => &m.header,
+            BusMessage::AirData(m) => &m.header,
+            BusMessage::Motor(m) => &m.header,
+            BusMessage::Tick(m) => &m.header,
+            BusMessage::Actuator(m) => &m.header,
+            BusMessage::Telemetry(m) => &m.header,
+        }
+    }
+}

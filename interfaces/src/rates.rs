@@ -1,0 +1,48 @@
+//! Every rate of the system, in one place.
+//!
+//! The fsw tick is the lockstep unit: the plant integrates `PLANT_SUBSTEPS_PER_TICK`
+//! fixed steps per fsw tick and every sensor rate divides the fsw rate.
+
+/// [Hz] Flight-software tick rate (guidance, control, estimation run once per tick).
+pub const FSW_RATE_HZ: u32 = 50;
+/// [s] Flight-software tick period.
+pub const FSW_DT_S: f64 = 1.0 / FSW_RATE_HZ as f64;
+/// [µs] Flight-software tick period.
+pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
+/// Plant integration steps per fsw tick (plant step = `FSW_DT_S / PLANT_SUBSTEPS_PER_TICK`).
+pub const PLANT_SUBSTEPS_PER_TICK: u32 = 4;
+/// [Hz] Plant fixed-step integration rate.
+pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
+/// [Hz] Payload gyro sample rate.
+pub const GYRO_RATE_HZ: u32 = 50;
+/// [Hz] Canopy and payload attitude/rate sample rate.
+pub const ATTITUDE_RATE_HZ: u32 = 50;
+/// [Hz] Navigation fix (position, ground velocity) rate.
+pub const NAV_FIX_RATE_HZ: u32 = 10;
+/// [Hz] Air-data (airspeed, flight-path and heading angles) rate.
+pub const AIR_DATA_RATE_HZ: u32 = 10;
+/// [Hz] Motor telemetry (pulley angle, current) rate.
+pub const MOTOR_TELEMETRY_RATE_HZ: u32 = 50;
+/// [Hz] Actuator command rate (one per fsw tick).
+pub const ACTUATOR_COMMAND_RATE_HZ: u32 = FSW_RATE_HZ;
+/// [Hz] Flight-software telemetry rate (one per fsw tick).
+pub const FSW_TELEMETRY_RATE_HZ: u32 = FSW_RATE_HZ;
+/// [Hz] Rate at which the SIL records plant truth to the log.
+pub const TRUTH_LOG_RATE_HZ: u32 = 10;
+
+/// Number of fsw ticks between two samples of a stream at `rate_hz`.
+/// `rate_hz` must divide [`FSW_RATE_HZ`] (checked at compile time below for every rate).
+#[must_use]
+pub const fn ticks_per_sample(rate_hz: u32) -> u32 {
+    FSW_RATE_HZ / rate_hz
+}
+
+const _: () = {
+    assert!(PLANT_RATE_HZ % FSW_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % GYRO_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % ATTITUDE_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % NAV_FIX_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % AIR_DATA_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % MOTOR_TELEMETRY_RATE_HZ == 0);
+    assert!(FSW_RATE_HZ % TRUTH_LOG_RATE_HZ == 0);
+};
