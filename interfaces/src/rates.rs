@@ -10,7 +10,7 @@ pub const FSW_DT_S: f64 = 1.0 / FSW_RATE_HZ as f64;
 /// [µs] Flight-software tick period.
 pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
 /// Plant integration steps per fsw tick (plant step = `FSW_DT_S / PLANT_SUBSTEPS_PER_TICK`).
-pub const PLANT_SUBSTEPS_PER_TICK: u32 = 4;
+pub const PLANT_SUBSTEPS_PER_TICK: u32 = 2;
 /// [Hz] Plant fixed-step integration rate.
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
 /// [Hz] Payload gyro sample rate.

@@ -1,6 +1,11 @@
 //! Truth model (f64) of the Titan parafoil and payload.
 #![warn(missing_docs)]
 
+pub mod environment;
+pub mod model;
 pub mod params;
+pub mod plant;
+pub mod wind;
 
 pub use params::{InitialState, ParamError, PlantParams};
+pub use plant::{HeldInputs, Plant, PlantError, Touchdown, Truth};

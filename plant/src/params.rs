@@ -190,6 +190,8 @@ pub struct DriftWind {
     pub on_time_s: f64,
     /// [s] wind switched off at this time (∞ = never). Default ∞.
     pub off_time_s: f64,
+    /// [s] length of the linear on/off ramps starting at `on_time_s` and `off_time_s` (0 = step). Default 0, range [0, 3600].
+    pub ramp_s: f64,
 }
 
 impl Default for DriftWind {
@@ -203,6 +205,7 @@ impl Default for DriftWind {
             vertical_a1_mps: 0.0,
             on_time_s: 0.0,
             off_time_s: f64::INFINITY,
+            ramp_s: 0.0,
         }
     }
 }
@@ -415,6 +418,7 @@ impl PlantParams {
         check("plant.drift_wind.vertical_a1_mps", w.vertical_a1_mps, w.vertical_a1_mps.abs() <= 50.0, "[-50, 50]")?;
         check("plant.drift_wind.on_time_s", w.on_time_s, w.on_time_s >= 0.0 && w.on_time_s.is_finite(), "[0, ∞)")?;
         check("plant.drift_wind.off_time_s", w.off_time_s, w.off_time_s >= w.on_time_s, ">= on_time_s")?;
+        check("plant.drift_wind.ramp_s", w.ramp_s, (0.0..=3600.0).contains(&w.ramp_s), "[0, 3600]")?;
         let gw = &self.gust_wind;
         check("plant.gust_wind.update_step_s", gw.update_step_s, in_open_closed(gw.update_step_s, 0.0, 10.0), "(0, 10]")?;
         check("plant.gust_wind.bands", gw.bands.len() as f64, !gw.bands.is_empty(), "at least one band")?;

@@ -1,0 +1,357 @@
+//! The plant runner: fixed-step RK4 integration of the 9-DOF model with held inputs,
+//! wind sampling, touchdown detection and the truth record.
+
+use nalgebra::{SVector, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::model::{Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
+use crate::params::{InitialState, ParamError, PlantParams};
+use crate::wind::{drift_wind_ned, GustProcess};
+
+/// Independent random streams, one per noise source, so that switching one source on or
+/// off never changes another's realisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u64)]
+pub enum RngStream {
+    /// Gust wind.
+    Gust = 1,
+    /// Payload gyro.
+    Gyro = 2,
+    /// Attitude/rate sensor.
+    Attitude = 3,
+    /// Navigation fix.
+    NavFix = 4,
+    /// Air data.
+    AirData = 5,
+}
+
+/// A ChaCha8 generator for `stream` of run `seed`.
+#[must_use]
+pub fn rng_for(seed: u64, stream: RngStream) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream as u64);
+    rng
+}
+
+/// Actuation held constant over a plant step (zero-order hold of the last command).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeldInputs {
+    /// [m] asymmetric deflection δa.
+    pub delta_a_m: f64,
+    /// [m] symmetric deflection δs.
+    pub delta_s_m: f64,
+}
+
+/// The interpolated instant at which the altitude of C reaches 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    /// [s] time of touchdown.
+    pub time_s: f64,
+    /// State at touchdown.
+    pub state: State,
+    /// Diagnostics at touchdown.
+    pub diagnostics: Diagnostics,
+}
+
+/// Why the plant stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlantError {
+    /// A parameter is out of range.
+    Param(ParamError),
+    /// The model could not be evaluated.
+    Model {
+        /// [s] simulation time.
+        time_s: f64,
+        /// What failed.
+        error: ModelError,
+    },
+    /// The state became non-finite (diverged).
+    NonFinite {
+        /// [s] simulation time.
+        time_s: f64,
+    },
+}
+
+impl core::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PlantError::Param(e) => write!(f, "{e}"),
+            PlantError::Model { time_s, error } => write!(f, "plant model failed at t = {time_s:.3} s: {error:?}"),
+            PlantError::NonFinite { time_s } => {
+                write!(f, "plant state became non-finite at t = {time_s:.3} s (the simulation diverged; check the initial state and parameters)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}
+
+impl From<ParamError> for PlantError {
+    fn from(e: ParamError) -> Self {
+        PlantError::Param(e)
+    }
+}
+
+/// One logged sample of the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Truth {
+    /// [s] time since release.
+    pub time_s: f64,
+    /// [m] NED position of C.
+    pub position_ned_m: [f64; 3],
+    /// [m] altitude of C.
+    pub altitude_m: f64,
+    /// [deg] latitude of C.
+    pub latitude_deg: f64,
+    /// [deg] longitude of C.
+    pub longitude_deg: f64,
+    /// [m/s] NED ground velocity of C.
+    pub velocity_ned_mps: [f64; 3],
+    /// [deg] canopy Euler angles [φ, θ, ψ].
+    pub euler_canopy_deg: [f64; 3],
+    /// [deg] payload Euler angles [φ, θ, ψ].
+    pub euler_payload_deg: [f64; 3],
+    /// [deg/s] canopy body rates.
+    pub omega_canopy_body_dps: [f64; 3],
+    /// [deg/s] payload body rates.
+    pub omega_payload_body_dps: [f64; 3],
+    /// [deg] canopy angle of attack.
+    pub alpha_deg: f64,
+    /// [deg] canopy sideslip.
+    pub beta_deg: f64,
+    /// [m/s] canopy airspeed.
+    pub airspeed_mps: f64,
+    /// [kg/m³] local density.
+    pub density_kg_m3: f64,
+    /// [m/s] wind at C (NED).
+    pub wind_ned_mps: [f64; 3],
+    /// [N] joint force magnitude.
+    pub joint_force_n: f64,
+    /// [m] asymmetric deflection applied.
+    pub delta_a_m: f64,
+}
+
+/// The truth model with its integrator.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    model: Model,
+    state: State,
+    time_s: f64,
+    dt_s: f64,
+    steps: u64,
+    held: HeldInputs,
+    gust: GustProcess,
+    last_diag: Diagnostics,
+    last_wind_ned_mps: Vector3<f64>,
+    touchdown: Option<Touchdown>,
+}
+
+impl Plant {
+    /// Build the plant at its initial state. `dt_s` is the fixed integration step.
+    pub fn new(params: &PlantParams, initial: &InitialState, seed: u64, dt_s: f64) -> Result<Self, PlantError> {
+        params.validate()?;
+        initial.validate()?;
+        if !(dt_s > 0.0 && dt_s <= 0.1) {
+            return Err(PlantError::Param(ParamError { key: "plant step", expected: "(0, 0.1] s", value: dt_s }));
+        }
+        let model = Model::new(params);
+        let d2r = |v: [f64; 3]| Vector3::new(v[0].to_radians(), v[1].to_radians(), v[2].to_radians());
+        let state = State {
+            position_ned_m: Vector3::new(0.0, 0.0, -initial.altitude_m),
+            latitude_rad: initial.latitude_deg.to_radians(),
+            longitude_rad: initial.longitude_deg.to_radians(),
+            velocity_ned_mps: Vector3::from(initial.velocity_ned_mps),
+            euler_canopy_rad: d2r(initial.canopy_euler_deg),
+            euler_payload_rad: d2r(initial.payload_euler_deg),
+            omega_canopy_body_radps: d2r(initial.canopy_rates_dps),
+            omega_payload_body_radps: d2r(initial.payload_rates_dps),
+        };
+        let gust = GustProcess::new(&params.gust_wind, rng_for(seed, RngStream::Gust), initial.altitude_m);
+        let mut plant = Self {
+            model,
+            state,
+            time_s: 0.0,
+            dt_s,
+            steps: 0,
+            held: HeldInputs::default(),
+            gust,
+            last_diag: Diagnostics::default(),
+            last_wind_ned_mps: Vector3::zeros(),
+            touchdown: None,
+        };
+        plant.gust.prepare(0.0, dt_s, initial.altitude_m);
+        let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
+        plant.last_diag = diag;
+        Ok(plant)
+    }
+
+    /// The model and its parameters.
+    #[must_use]
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Current state.
+    #[must_use]
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// [s] current time.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// [s] integration step.
+    #[must_use]
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Diagnostics at the current state.
+    #[must_use]
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.last_diag
+    }
+
+    /// Touchdown, once it has happened.
+    #[must_use]
+    pub fn touchdown(&self) -> Option<&Touchdown> {
+        self.touchdown.as_ref()
+    }
+
+    /// Set the inputs held from now on.
+    pub fn hold(&mut self, inputs: HeldInputs) {
+        self.held = inputs;
+    }
+
+    /// Inputs currently held.
+    #[must_use]
+    pub fn held(&self) -> HeldInputs {
+        self.held
+    }
+
+    /// [m/s] wind (NED) at the current state.
+    #[must_use]
+    pub fn wind_ned_mps(&self) -> Vector3<f64> {
+        self.last_wind_ned_mps
+    }
+
+    fn wind_at(&self, t: f64, x: &State) -> (Vector3<f64>, Vector3<f64>) {
+        let p = self.model.params();
+        let h_dot = -x.velocity_ned_mps.z;
+        let (w_d, w_d_dot) = drift_wind_ned(&p.drift_wind, t, x.altitude_m(), h_dot);
+        let (w_g, w_g_dot) = self.gust.sample(t);
+        (w_d + w_g, w_d_dot + w_g_dot)
+    }
+
+    fn eval(&self, t: f64, x: &State) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), PlantError> {
+        let (wind, wind_rate) = self.wind_at(t, x);
+        let inputs = EvalInputs {
+            delta_a_m: self.held.delta_a_m,
+            delta_s_m: self.held.delta_s_m,
+            wind_ned_mps: wind,
+            wind_rate_ned_mps2: wind_rate,
+        };
+        self.model.derivatives(x, &inputs).map_err(|error| PlantError::Model { time_s: t, error })
+    }
+
+    fn rk4(&self, t: f64, x0: &State, h: f64) -> Result<State, PlantError> {
+        let v0 = x0.to_vector();
+        let (k1, _) = self.eval(t, x0)?;
+        let (k2, _) = self.eval(t + 0.5 * h, &State::from_vector(&(v0 + k1 * (0.5 * h))))?;
+        let (k3, _) = self.eval(t + 0.5 * h, &State::from_vector(&(v0 + k2 * (0.5 * h))))?;
+        let (k4, _) = self.eval(t + h, &State::from_vector(&(v0 + k3 * h)))?;
+        Ok(State::from_vector(&(v0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0))))
+    }
+
+    /// Advance one fixed step (classical RK4, inputs held). Returns `true` once touchdown
+    /// has happened (the state is then frozen at the interpolated touchdown instant).
+    pub fn step(&mut self) -> Result<bool, PlantError> {
+        if self.touchdown.is_some() {
+            return Ok(true);
+        }
+        let h = self.dt_s;
+        let t0 = self.time_s;
+        self.gust.prepare(t0, h, self.state.altitude_m());
+        let x0 = self.state;
+        let x1 = self.rk4(t0, &x0, h)?;
+        if !x1.to_vector().iter().all(|v| v.is_finite()) {
+            return Err(PlantError::NonFinite { time_s: t0 + h });
+        }
+        self.steps += 1;
+        let t1 = (self.steps as f64) * h;
+        if x1.altitude_m() <= 0.0 && x0.altitude_m() > 0.0 {
+            let (tau, x_td) = self.touchdown_within(t0, &x0, &x1, h)?;
+            let (_, diag) = self.eval(t0 + tau, &x_td)?;
+            self.touchdown = Some(Touchdown { time_s: t0 + tau, state: x_td, diagnostics: diag });
+            self.state = x_td;
+            self.time_s = t0 + tau;
+            self.last_diag = diag;
+            self.last_wind_ned_mps = self.wind_at(self.time_s, &x_td).0;
+            return Ok(true);
+        }
+        self.state = x1;
+        self.time_s = t1;
+        let (_, diag) = self.eval(t1, &x1)?;
+        self.last_diag = diag;
+        self.last_wind_ned_mps = self.wind_at(t1, &x1).0;
+        Ok(false)
+    }
+
+    /// The fraction of the step at which h = 0: a cubic Hermite guess from both ends'
+    /// altitude and climb rate, refined by secant iterations on partial RK4 steps from
+    /// the step's start, so the touchdown state carries the integrator's own accuracy.
+    fn touchdown_within(&self, t0: f64, x0: &State, x1: &State, h: f64) -> Result<(f64, State), PlantError> {
+        let h0 = x0.altitude_m();
+        let h1 = x1.altitude_m();
+        let mut lo = (0.0, h0);
+        let mut hi = (h, h1);
+        let mut tau = h * h0 / (h0 - h1);
+        let mut x_tau = *x0;
+        for _ in 0..30 {
+            x_tau = self.rk4(t0, x0, tau)?;
+            let f = x_tau.altitude_m();
+            if f.abs() < 1e-9 {
+                break;
+            }
+            if f > 0.0 {
+                lo = (tau, f);
+            } else {
+                hi = (tau, f);
+            }
+            tau = lo.0 + (hi.0 - lo.0) * lo.1 / (lo.1 - hi.1);
+        }
+        Ok((tau, x_tau))
+    }
+
+    /// Truth record at the current state.
+    #[must_use]
+    pub fn truth(&self) -> Truth {
+        let s = &self.state;
+        let d = &self.last_diag;
+        let deg = |v: &Vector3<f64>| [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()];
+        Truth {
+            time_s: self.time_s,
+            position_ned_m: s.position_ned_m.into(),
+            altitude_m: s.altitude_m(),
+            latitude_deg: s.latitude_rad.to_degrees(),
+            longitude_deg: s.longitude_rad.to_degrees(),
+            velocity_ned_mps: s.velocity_ned_mps.into(),
+            euler_canopy_deg: deg(&s.euler_canopy_rad),
+            euler_payload_deg: deg(&s.euler_payload_rad),
+            omega_canopy_body_dps: deg(&s.omega_canopy_body_radps),
+            omega_payload_body_dps: deg(&s.omega_payload_body_radps),
+            alpha_deg: d.alpha_rad.to_degrees(),
+            beta_deg: d.beta_rad.to_degrees(),
+            airspeed_mps: d.airspeed_canopy_mps,
+            density_kg_m3: d.density_kg_m3,
+            wind_ned_mps: self.last_wind_ned_mps.into(),
+            joint_force_n: d.joint_force_ned_n.norm(),
+            delta_a_m: self.held.delta_a_m,
+        }
+    }
+}
