@@ -5,7 +5,9 @@ pub mod environment;
 pub mod model;
 pub mod params;
 pub mod plant;
+pub mod sensors;
 pub mod wind;
 
 pub use params::{InitialState, ParamError, PlantParams};
 pub use plant::{HeldInputs, Plant, PlantError, Touchdown, Truth};
+pub use sensors::Sensors;

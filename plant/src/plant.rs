@@ -228,6 +228,18 @@ impl Plant {
         self.held = inputs;
     }
 
+    /// Apply an actuator command from the flight software (zero-order hold until the
+    /// next one). This plant flies ideal actuators: δa and δs reach the aerodynamics
+    /// directly (thesis ch. 10 set-up). An invalid or non-finite command holds zero.
+    pub fn apply_command(&mut self, cmd: &interfaces::ActuatorCommand) {
+        let ok = cmd.valid && cmd.delta_a_m.is_finite() && cmd.delta_s_m.is_finite();
+        self.held = if ok {
+            HeldInputs { delta_a_m: f64::from(cmd.delta_a_m), delta_s_m: f64::from(cmd.delta_s_m) }
+        } else {
+            HeldInputs::default()
+        };
+    }
+
     /// Inputs currently held.
     #[must_use]
     pub fn held(&self) -> HeldInputs {

@@ -1,1 +1,9 @@
-//! SIL library.
+//! Software-in-the-loop harness: plant and flight software in deterministic lockstep,
+//! joined by crossbeam channels carrying postcard frames; MCAP recording and review.
+#![warn(missing_docs)]
+
+pub mod log;
+pub mod scenario;
+pub mod run;
+pub mod summary;
+pub mod validate;

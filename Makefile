@@ -1,0 +1,44 @@
+# Titan parafoil: SIL harness and no_std flight software.
+#
+#   make build          release build of the whole workspace (host)
+#   make run            one SIL descent: out/$(SCENARIO).mcap and out/$(SCENARIO).json
+#                       (make run SCENARIO=foo for another scenario)
+#   make test           every test of the workspace (the test command of the README)
+#   make bench          the SIL benchmarks
+#   make fsw-embedded   fsw cross-built for $(EMBEDDED_TARGETS) into target/embedded
+#   make fsw-size       size of fsw on those targets (sections and state struct)
+#   make clean          remove target/ (host and embedded builds) and out/
+
+CARGO ?= cargo
+SCENARIO ?= ballistic
+OUT ?= out
+EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
+
+.DEFAULT_GOAL := build
+.PHONY: build run test bench fsw-embedded fsw-size clean
+
+build:
+	$(CARGO) build --release --workspace
+
+run:
+	mkdir -p $(OUT)
+	$(CARGO) run --release -p sil --bin sil -- run --scenario $(SCENARIO) \
+		--out $(OUT)/$(SCENARIO).mcap --summary $(OUT)/$(SCENARIO).json
+
+test:
+	$(CARGO) test --release --workspace
+
+bench:
+	$(CARGO) bench -p sil
+
+# Per target: rustup's toolchain if `rustup target list --installed` has the target,
+# otherwise Debian's rustc-web with -Zbuild-std=core (see tools/fsw-embedded.sh).
+fsw-embedded:
+	bash tools/fsw-embedded.sh build $(EMBEDDED_TARGETS)
+
+fsw-size:
+	bash tools/fsw-embedded.sh size $(EMBEDDED_TARGETS)
+
+clean:
+	$(CARGO) clean
+	rm -rf $(OUT)

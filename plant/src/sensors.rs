@@ -1,0 +1,236 @@
+//! Sensors the flight software reads, with the thesis' noise (Table 13.1; gyro eq.
+//! 12.23–12.24). With `perfect` set, every sensor reports the truth exactly.
+
+use interfaces::rates::{ticks_per_sample, AIR_DATA_RATE_HZ, ATTITUDE_RATE_HZ, GYRO_RATE_HZ, NAV_FIX_RATE_HZ};
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, NavFix};
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use crate::params::SensorParams;
+use crate::plant::{rng_for, Plant, RngStream};
+
+/// Wrap an angle to (−π, π].
+#[must_use]
+pub fn wrap_pi(a: f64) -> f64 {
+    let two_pi = core::f64::consts::TAU;
+    let mut w = a % two_pi;
+    if w <= -core::f64::consts::PI {
+        w += two_pi;
+    } else if w > core::f64::consts::PI {
+        w -= two_pi;
+    }
+    w
+}
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    rng.sample(StandardNormal)
+}
+
+fn noisy3(rng: &mut ChaCha8Rng, v: Vector3<f64>, sigma: f64) -> Vector3<f64> {
+    let n = Vector3::new(normal(rng), normal(rng), normal(rng));
+    v + n * sigma
+}
+
+fn to_f32(v: Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Rate gyro on the payload, discrete form of eq. 12.23–12.24 (thesis ref. [30],
+/// Crassidis & Junkins §7.2.1): with Δt the sample period,
+/// ω_m = (1 + χ_g)·ω + ½(β_{k+1} + β_k) + √(σ_gv²/Δt + σ_gu²·Δt/12)·N_v,
+/// β_{k+1} = β_k + σ_gu·√Δt·N_u.
+#[derive(Debug, Clone)]
+pub struct Gyro {
+    bias_radps: Vector3<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl Gyro {
+    /// Gyro with its initial bias β_g(0) on every axis.
+    #[must_use]
+    pub fn new(params: &SensorParams, rng: ChaCha8Rng) -> Self {
+        let b0 = (params.gyro_initial_bias_dph / 3600.0).to_radians();
+        Self { bias_radps: Vector3::new(b0, b0, b0), rng }
+    }
+
+    /// [rad/s] current bias.
+    #[must_use]
+    pub fn bias_radps(&self) -> Vector3<f64> {
+        self.bias_radps
+    }
+
+    /// One measurement of the true rate `omega` over a period `dt_s`.
+    pub fn measure(&mut self, params: &SensorParams, omega: Vector3<f64>, dt_s: f64) -> Vector3<f64> {
+        let su = params.gyro_sigma_u;
+        let sv = params.gyro_sigma_v;
+        let nu = Vector3::new(normal(&mut self.rng), normal(&mut self.rng), normal(&mut self.rng));
+        let nv = Vector3::new(normal(&mut self.rng), normal(&mut self.rng), normal(&mut self.rng));
+        let next_bias = self.bias_radps + nu * (su * dt_s.sqrt());
+        let white = (sv * sv / dt_s + su * su * dt_s / 12.0).sqrt();
+        let m = omega * (1.0 + params.gyro_scale_factor) + (self.bias_radps + next_bias) * 0.5 + nv * white;
+        self.bias_radps = next_bias;
+        m
+    }
+}
+
+/// Sequence counters per sensor topic.
+#[derive(Debug, Clone, Copy, Default)]
+struct Seq {
+    gyro: u32,
+    attitude: u32,
+    nav: u32,
+    air: u32,
+}
+
+/// All plant sensors.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    params: SensorParams,
+    gyro: Gyro,
+    attitude_rng: ChaCha8Rng,
+    nav_rng: ChaCha8Rng,
+    air_rng: ChaCha8Rng,
+    seq: Seq,
+}
+
+impl Sensors {
+    /// Sensors of run `seed`.
+    #[must_use]
+    pub fn new(params: &SensorParams, seed: u64) -> Self {
+        Self {
+            params: params.clone(),
+            gyro: Gyro::new(params, rng_for(seed, RngStream::Gyro)),
+            attitude_rng: rng_for(seed, RngStream::Attitude),
+            nav_rng: rng_for(seed, RngStream::NavFix),
+            air_rng: rng_for(seed, RngStream::AirData),
+            seq: Seq::default(),
+        }
+    }
+
+    /// Append to `out` the samples due at fsw tick `tick` (time `time_us`), taken from the
+    /// plant's current state. Each stream is due when `tick` is a multiple of its period
+    /// in ticks (see `interfaces::rates`).
+    pub fn sample(&mut self, tick: u64, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
+        let due = |rate: u32| tick % u64::from(ticks_per_sample(rate)) == 0;
+        let s = plant.state();
+        let d = plant.diagnostics();
+        let p = &self.params;
+        let perfect = p.perfect;
+
+        if due(GYRO_RATE_HZ) {
+            let omega = s.omega_payload_body_radps;
+            let m = if perfect { omega } else { self.gyro.measure(p, omega, 1.0 / f64::from(GYRO_RATE_HZ)) };
+            out.push(BusMessage::Gyro(GyroSample {
+                header: Header { seq: self.seq.gyro, time_us },
+                omega_payload_body_radps: to_f32(m),
+                valid: true,
+            }));
+            self.seq.gyro = self.seq.gyro.wrapping_add(1);
+        }
+
+        if due(ATTITUDE_RATE_HZ) {
+            let (sa, sr) = if perfect { (0.0, 0.0) } else { (p.attitude_sigma_deg.to_radians(), p.rate_sigma_dps.to_radians()) };
+            let rng = &mut self.attitude_rng;
+            let wrap = |e: Vector3<f64>| Vector3::new(wrap_pi(e.x), e.y, wrap_pi(e.z));
+            let ec = wrap(noisy3(rng, s.euler_canopy_rad, sa));
+            let wc = noisy3(rng, s.omega_canopy_body_radps, sr);
+            let eb = wrap(noisy3(rng, s.euler_payload_rad, sa));
+            let wb = noisy3(rng, s.omega_payload_body_radps, sr);
+            out.push(BusMessage::Attitude(AttitudeSample {
+                header: Header { seq: self.seq.attitude, time_us },
+                euler_canopy_rad: to_f32(ec),
+                omega_canopy_body_radps: to_f32(wc),
+                euler_payload_rad: to_f32(eb),
+                omega_payload_body_radps: to_f32(wb),
+                valid: true,
+            }));
+            self.seq.attitude = self.seq.attitude.wrapping_add(1);
+        }
+
+        if due(NAV_FIX_RATE_HZ) {
+            let (sp, sv) = if perfect { (0.0, 0.0) } else { (p.nav_position_sigma_m, p.nav_velocity_sigma_mps) };
+            let rng = &mut self.nav_rng;
+            let pos = noisy3(rng, s.position_ned_m, sp);
+            let vel = noisy3(rng, s.velocity_ned_mps, sv);
+            // The position error moves latitude/longitude consistently.
+            let r = plant.model().params().environment.planet_radius_m + s.altitude_m();
+            let dn = pos - s.position_ned_m;
+            let lat = s.latitude_rad + dn.x / r;
+            let lon = s.longitude_rad + dn.y / (r * s.latitude_rad.cos());
+            out.push(BusMessage::NavFix(NavFix {
+                header: Header { seq: self.seq.nav, time_us },
+                position_ned_m: to_f32(pos),
+                velocity_ned_mps: to_f32(vel),
+                latitude_rad: lat,
+                longitude_rad: lon,
+                position_sigma_m: sp as f32,
+                velocity_sigma_mps: sv as f32,
+                valid: true,
+            }));
+            self.seq.nav = self.seq.nav.wrapping_add(1);
+        }
+
+        if due(AIR_DATA_RATE_HZ) {
+            let v = d.air_velocity_canopy_ned_mps;
+            let speed = v.norm();
+            let gamma = if speed > 0.0 { (-v.z / speed).clamp(-1.0, 1.0).asin() } else { 0.0 };
+            let chi = v.y.atan2(v.x);
+            let (sv, sa) = if perfect { (0.0, 0.0) } else { (p.airspeed_sigma_mps, p.air_angle_sigma_deg.to_radians()) };
+            let rng = &mut self.air_rng;
+            let mut n = || normal(rng);
+            let sample = AirData {
+                header: Header { seq: self.seq.air, time_us },
+                airspeed_mps: (speed + sv * n()) as f32,
+                flight_path_angle_rad: (gamma + sa * n()) as f32,
+                heading_angle_rad: wrap_pi(chi + sa * n()) as f32,
+                angle_of_attack_rad: (d.alpha_rad + sa * n()) as f32,
+                sideslip_rad: (d.beta_rad + sa * n()) as f32,
+                valid: true,
+            };
+            out.push(BusMessage::AirData(sample));
+            self.seq.air = self.seq.air.wrapping_add(1);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn wrap_pi_keeps_half_open_interval() {
+        assert!((wrap_pi(3.0 * core::f64::consts::PI) - core::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_pi(-core::f64::consts::PI) - core::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_pi(0.5) - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gyro_noise_and_bias_follow_eq_12_23_12_24() {
+        let p = SensorParams::default();
+        let mut g = Gyro::new(&p, ChaCha8Rng::seed_from_u64(3));
+        let dt = 0.02;
+        let n = 200_000;
+        let b0 = (1.0f64 / 3600.0).to_radians();
+        let omega = Vector3::new(0.1, 0.0, 0.0);
+        let mut sum = Vector3::zeros();
+        let mut sum2 = 0.0;
+        for _ in 0..n {
+            let m = g.measure(&p, omega, dt);
+            sum += m;
+            let e = m.y - g.bias_radps().y;
+            sum2 += e * e;
+        }
+        let mean = sum / n as f64;
+        // Scale factor 0.005 on a 0.1 rad/s rate, plus ≈ 1 deg/h bias.
+        assert!((mean.x - (0.1 * 1.005 + b0)).abs() < 2e-6, "mean x {}", mean.x);
+        // White noise σ = √(σv²/Δt + σu²Δt/12) ≈ 2.236e-6 rad/s.
+        let sigma = (sum2 / n as f64).sqrt();
+        let expected = (p.gyro_sigma_v.powi(2) / dt + p.gyro_sigma_u.powi(2) * dt / 12.0).sqrt();
+        assert!((sigma / expected - 1.0).abs() < 0.02, "σ {sigma} vs {expected}");
+        // Bias random walk after n steps: σ_u·√(n·Δt) ≈ 2e-9 rad/s, tiny vs the 4.8e-6 start.
+        assert!((g.bias_radps().z - b0).abs() < 1e-7);
+    }
+}

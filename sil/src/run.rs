@@ -1,0 +1,411 @@
+//! The lockstep runner: plant and flight software on their own threads, joined by
+//! crossbeam channels that carry wire frames (postcard + CRC-32, COBS-framed).
+//!
+//! One fsw tick (period `interfaces::rates::FSW_DT_S`):
+//! 1. the plant thread samples the sensors due at t_k, encodes them and a `TickSync`,
+//!    and sends the bytes to the fsw thread;
+//! 2. the fsw thread splits and decodes the frames, steps the flight software once, and
+//!    sends back the actuator-command and telemetry frames;
+//! 3. the plant thread decodes the command, holds it, and integrates
+//!    `PLANT_SUBSTEPS_PER_TICK` fixed steps to t_{k+1}.
+//!
+//! Each side blocks on the other, so the sequence of frames — and so the log — depends
+//! only on the scenario and the seed, never on thread timing. The fsw's compute time is
+//! taken as zero: the command for t_k acts from t_k.
+
+use std::path::PathBuf;
+use std::thread;
+use std::time::Instant;
+
+use crossbeam_channel::{bounded, Receiver, Sender};
+use fsw::{Fsw, InputAssembler};
+use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK, TRUTH_LOG_RATE_HZ};
+use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
+use interfaces::{BusMessage, Header, TickSync, Topic};
+use plant::{Plant, Sensors, Truth};
+
+use crate::log::{LogError, LogMetadata, LogWriter};
+use crate::scenario::LoadedScenario;
+use crate::summary::{Accumulator, Summary};
+
+/// How to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Record an MCAP log here.
+    pub out: Option<PathBuf>,
+    /// Show a progress bar on the terminal (hidden when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// Why a run failed.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The plant could not be built or diverged.
+    Plant(plant::PlantError),
+    /// The flight-software configuration is invalid.
+    FswConfig(fsw::ConfigError),
+    /// Writing the log failed.
+    Log(LogError),
+    /// A frame could not be encoded (a bug: every message fits `MAX_FRAME_LEN`).
+    Encode(wire::EncodeError),
+    /// A frame from the fsw could not be decoded.
+    BadFrame {
+        /// [s] time of the tick.
+        time_s: f64,
+        /// Why.
+        error: wire::DecodeError,
+    },
+    /// The fsw sent no actuator command in a tick.
+    MissingCommand {
+        /// [s] time of the tick.
+        time_s: f64,
+    },
+    /// A thread stopped unexpectedly.
+    Thread(&'static str),
+}
+
+impl core::fmt::Display for RunError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RunError::Plant(e) => write!(f, "plant: {e}"),
+            RunError::FswConfig(e) => write!(f, "fsw configuration ([fsw] table): {e}"),
+            RunError::Log(e) => write!(f, "{e}"),
+            RunError::Encode(e) => write!(f, "encoding a frame: {e}"),
+            RunError::BadFrame { time_s, error } => write!(f, "bad frame from the fsw at t = {time_s:.3} s: {error}"),
+            RunError::MissingCommand { time_s } => write!(f, "the fsw sent no actuator command at t = {time_s:.3} s"),
+            RunError::Thread(which) => write!(f, "the {which} thread stopped unexpectedly"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<LogError> for RunError {
+    fn from(e: LogError) -> Self {
+        RunError::Log(e)
+    }
+}
+
+impl From<plant::PlantError> for RunError {
+    fn from(e: plant::PlantError) -> Self {
+        RunError::Plant(e)
+    }
+}
+
+/// What a finished run hands back.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The summary.
+    pub summary: Summary,
+    /// Final truth sample.
+    pub final_truth: Truth,
+}
+
+/// What the plant thread hands to the recorder each tick.
+struct TickRecord {
+    frames: Vec<(Topic, u64, u32, Vec<u8>)>,
+    truth: Option<(u64, Truth)>,
+}
+
+/// The plant thread's result.
+struct PlantEnd {
+    summary_parts: PlantSummary,
+    final_truth: Truth,
+}
+
+struct PlantSummary {
+    touchdown: Option<plant::Touchdown>,
+    acc: Accumulator,
+    frames_to_fsw: u64,
+    frames_from_fsw: u64,
+    fsw_rejected: u32,
+    sim_time_s: f64,
+}
+
+/// Receive with a short bounded spin before blocking. In lockstep the other side answers
+/// within microseconds, and parking/unparking a thread per tick costs more than the
+/// tick's work; the spin only changes *when* the message is taken, never *which*, so the
+/// run stays deterministic.
+fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
+    for i in 0..SPIN_TRIES {
+        match rx.try_recv() {
+            Ok(v) => return Ok(v),
+            Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
+            Err(crossbeam_channel::TryRecvError::Empty) => {
+                if i < SPIN_TRIES / 2 {
+                    std::hint::spin_loop();
+                } else {
+                    thread::yield_now();
+                }
+            }
+        }
+    }
+    rx.recv()
+}
+
+/// Polls before [`recv_spin`] blocks.
+const SPIN_TRIES: u32 = 2_000;
+
+fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let frame = wire::encode(msg, &mut buf)?;
+    out.extend_from_slice(frame);
+    Ok(frame.len())
+}
+
+/// Fly `scenario` with `options`; blocks until the run ends.
+pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput, RunError> {
+    let wall = Instant::now();
+    let sc = &scenario.scenario;
+    let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
+    let plant = Plant::new(&sc.plant, &sc.initial, options.seed, plant_dt)?;
+    let sensors = Sensors::new(&sc.plant.sensors, options.seed);
+    let fsw_config = sc.fsw.to_config();
+    let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
+    let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
+    let stop_at_touchdown = sc.stop.stop_at_touchdown;
+
+    let mut writer = match &options.out {
+        Some(path) => {
+            let meta = LogMetadata::new(&sc.meta.name, &scenario.source, options.seed);
+            Some(LogWriter::create(path, &meta)?)
+        }
+        None => None,
+    };
+    let record = writer.is_some();
+
+    let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
+    let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
+    let (log_tx, log_rx) = bounded::<TickRecord>(256);
+
+    let fsw_handle = thread::Builder::new()
+        .name("fsw".into())
+        .spawn(move || fsw_thread(fsw, &to_fsw_rx, &from_fsw_tx))
+        .map_err(|_| RunError::Thread("fsw"))?;
+    let plant_handle = thread::Builder::new()
+        .name("plant".into())
+        .spawn(move || {
+            plant_thread(plant, sensors, max_ticks, stop_at_touchdown, record, &to_fsw_tx, &from_fsw_rx, &log_tx)
+        })
+        .map_err(|_| RunError::Thread("plant"))?;
+
+    // Recorder and progress, on this thread.
+    let bar = progress_bar(options.progress, sc.stop.max_time_s, &sc.meta.name);
+    let mut write_result: Result<(), LogError> = Ok(());
+    let mut truth_seq = 0u32;
+    for rec in log_rx.iter() {
+        if let Some(w) = writer.as_mut() {
+            if write_result.is_ok() {
+                for (topic, time_us, seq, bytes) in &rec.frames {
+                    if let Err(e) = w.write_frame(*topic, *time_us, *seq, bytes) {
+                        write_result = Err(e);
+                        break;
+                    }
+                }
+                if let (Some((time_us, truth)), Ok(())) = (&rec.truth, &write_result) {
+                    if let Err(e) = w.write_truth(*time_us, truth_seq, truth) {
+                        write_result = Err(e);
+                    }
+                    truth_seq = truth_seq.wrapping_add(1);
+                }
+            }
+        }
+        if let Some((_, truth)) = &rec.truth {
+            if let Some(b) = &bar {
+                b.set_position(truth.time_s as u64);
+                b.set_message(format!("h = {:>6.0} m", truth.altitude_m));
+            }
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+
+    let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
+    let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
+    let end = plant_result?;
+    fsw_result?;
+    write_result?;
+
+    let p = end.summary_parts;
+    let td = p.touchdown.as_ref();
+    let (max_e, max_roll, max_yaw) = p.acc.extremes();
+    let summary = Summary {
+        scenario: sc.meta.name.clone(),
+        seed: options.seed,
+        touched_down: td.is_some(),
+        descent_time_s: td.map(|t| t.time_s),
+        range_m: td.map(|t| t.state.position_ned_m.xy().norm()),
+        touchdown_north_m: td.map(|t| t.state.position_ned_m.x),
+        touchdown_east_m: td.map(|t| t.state.position_ned_m.y),
+        touchdown_vz_mps: td.map(|t| t.state.velocity_ned_mps.z),
+        touchdown_vh_mps: td.map(|t| t.state.velocity_ned_mps.xy().norm()),
+        touchdown_alpha_deg: td.map(|t| t.diagnostics.alpha_rad.to_degrees()),
+        touchdown_latitude_deg: td.map(|t| t.state.latitude_rad.to_degrees()),
+        touchdown_longitude_deg: td.map(|t| t.state.longitude_rad.to_degrees()),
+        alpha_mean_deg: p.acc.alpha_mean_deg(),
+        payload_pitch_mean_deg: p.acc.payload_pitch_mean_deg(),
+        max_abs_east_m: max_e,
+        max_abs_roll_deg: max_roll,
+        max_abs_yaw_deg: max_yaw,
+        frames_to_fsw: p.frames_to_fsw,
+        frames_from_fsw: p.frames_from_fsw,
+        fsw_messages_rejected: p.fsw_rejected,
+        sim_time_s: p.sim_time_s,
+        wall_time_s: 0.0,
+    };
+    if let Some(mut w) = writer {
+        w.write_summary(summary.log_entries())?;
+        w.finish()?;
+    }
+    let summary = Summary { wall_time_s: wall.elapsed().as_secs_f64(), ..summary };
+    Ok(RunOutput { summary, final_truth: end.final_truth })
+}
+
+fn progress_bar(enabled: bool, max_time_s: f64, name: &str) -> Option<indicatif::ProgressBar> {
+    if !enabled {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(max_time_s as u64), indicatif::ProgressDrawTarget::stderr());
+    if bar.is_hidden() {
+        return None;
+    }
+    let style = indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] t = {pos} s  {msg}  ({elapsed})")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar.set_prefix(name.to_owned());
+    Some(bar)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plant_thread(
+    mut plant: Plant,
+    mut sensors: Sensors,
+    max_ticks: u64,
+    stop_at_touchdown: bool,
+    record: bool,
+    to_fsw: &Sender<Vec<u8>>,
+    from_fsw: &Receiver<Vec<u8>>,
+    log: &Sender<TickRecord>,
+) -> Result<PlantEnd, RunError> {
+    let truth_every = u64::from(FSW_RATE_HZ / TRUTH_LOG_RATE_HZ);
+    let mut acc = Accumulator::default();
+    let mut msgs: Vec<BusMessage> = Vec::with_capacity(8);
+    let (mut frames_to_fsw, mut frames_from_fsw, mut fsw_rejected) = (0u64, 0u64, 0u32);
+    let mut tick: u64 = 0;
+    loop {
+        let time_us = tick * FSW_DT_US;
+        let time_s = time_us as f64 * 1e-6;
+        let truth = plant.truth();
+        acc.add(&truth);
+
+        // 1. Sensors due at t_k, then the tick boundary.
+        msgs.clear();
+        sensors.sample(tick, time_us, &plant, &mut msgs);
+        msgs.push(BusMessage::Tick(TickSync { header: Header { seq: tick as u32, time_us }, tick }));
+        let mut bytes = Vec::with_capacity(msgs.len() * 64);
+        let mut rec = TickRecord { frames: Vec::new(), truth: None };
+        for m in &msgs {
+            let start = bytes.len();
+            encode_into(m, &mut bytes).map_err(RunError::Encode)?;
+            if record {
+                let h = m.header();
+                rec.frames.push((m.topic(), h.time_us, h.seq, bytes[start..].to_vec()));
+            }
+        }
+        frames_to_fsw += msgs.len() as u64;
+        if to_fsw.send(bytes).is_err() {
+            return Err(RunError::Thread("fsw"));
+        }
+
+        // 2. The fsw's answer.
+        let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
+        let mut command = None;
+        for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
+            let msg = wire::decode(frame).map_err(|error| RunError::BadFrame { time_s, error })?;
+            frames_from_fsw += 1;
+            match &msg {
+                BusMessage::Actuator(c) => command = Some(*c),
+                BusMessage::Telemetry(t) => fsw_rejected = t.messages_rejected,
+                _ => {}
+            }
+            if record {
+                let h = msg.header();
+                let mut framed = frame.to_vec();
+                framed.push(0);
+                rec.frames.push((msg.topic(), h.time_us, h.seq, framed));
+            }
+        }
+        let command = command.ok_or(RunError::MissingCommand { time_s })?;
+        plant.apply_command(&command);
+
+        if record && tick % truth_every == 0 {
+            rec.truth = Some((time_us, truth));
+        }
+        if (record || tick % truth_every == 0) && log.send(rec).is_err() {
+            return Err(RunError::Thread("recorder"));
+        }
+
+        // 3. Integrate to t_{k+1}.
+        let mut landed = plant.touchdown().is_some();
+        for _ in 0..PLANT_SUBSTEPS_PER_TICK {
+            if plant.step()? {
+                landed = true;
+                break;
+            }
+        }
+        tick += 1;
+        if (landed && stop_at_touchdown) || tick >= max_ticks {
+            break;
+        }
+    }
+    let final_truth = plant.truth();
+    if record {
+        let t_us = (final_truth.time_s * 1e6).round() as u64;
+        // The final (touchdown) state, so the log ends where the flight ended.
+        let _ = log.send(TickRecord { frames: Vec::new(), truth: Some((t_us, final_truth)) });
+    }
+    Ok(PlantEnd {
+        summary_parts: PlantSummary {
+            touchdown: plant.touchdown().copied(),
+            acc,
+            frames_to_fsw,
+            frames_from_fsw,
+            fsw_rejected,
+            sim_time_s: plant.time_s(),
+        },
+        final_truth,
+    })
+}
+
+fn fsw_thread(mut fsw: Fsw, from_plant: &Receiver<Vec<u8>>, to_plant: &Sender<Vec<u8>>) -> Result<(), RunError> {
+    let mut splitter = FrameSplitter::new();
+    let mut assembler = InputAssembler::new();
+    while let Ok(bytes) = recv_spin(from_plant) {
+        let mut reply = Vec::with_capacity(2 * 96);
+        let mut frames = splitter.push(&bytes);
+        while let Some(item) = frames.next_frame() {
+            let Ok(frame) = item else {
+                assembler.reject_frame();
+                continue;
+            };
+            let Ok(msg) = wire::decode(frame) else {
+                assembler.reject_frame();
+                continue;
+            };
+            if let Some(inputs) = assembler.push(&msg) {
+                let out = fsw.step(&inputs);
+                encode_into(&BusMessage::Actuator(out.actuator), &mut reply).map_err(RunError::Encode)?;
+                encode_into(&BusMessage::Telemetry(out.telemetry), &mut reply).map_err(RunError::Encode)?;
+            }
+        }
+        if to_plant.send(reply).is_err() {
+            break;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,116 @@
+//! `sil validate`: every scenario that reproduces a thesis figure, against the thesis.
+
+use serde::Serialize;
+
+use crate::run::{run, RunError, RunOptions};
+use crate::scenario;
+use crate::summary::Summary;
+
+/// One line of the validation table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// Figure, table or section of the thesis.
+    pub figure: &'static str,
+    /// What is compared.
+    pub quantity: &'static str,
+    /// Scenario flown.
+    pub scenario: &'static str,
+    /// Thesis value.
+    pub thesis: f64,
+    /// Our value (NaN when the run did not produce it).
+    pub ours: f64,
+    /// Allowed deviation, in `unit`s of `tolerance_kind`.
+    pub tolerance: f64,
+    /// `"rel"` (fraction of the thesis value) or `"abs"` (same unit as the value).
+    pub tolerance_kind: &'static str,
+    /// Unit of the values.
+    pub unit: &'static str,
+    /// Within tolerance.
+    pub pass: bool,
+}
+
+fn check(
+    figure: &'static str,
+    quantity: &'static str,
+    scenario: &'static str,
+    thesis: f64,
+    ours: Option<f64>,
+    tolerance: f64,
+    tolerance_kind: &'static str,
+    unit: &'static str,
+) -> Check {
+    let ours = ours.unwrap_or(f64::NAN);
+    let dev = (ours - thesis).abs();
+    let pass = match tolerance_kind {
+        "rel" => dev <= tolerance * thesis.abs(),
+        _ => dev <= tolerance,
+    };
+    Check { figure, quantity, scenario, thesis, ours, tolerance, tolerance_kind, unit, pass }
+}
+
+/// Rows from a `ballistic` summary (thesis §9.2 and Fig. 9.3).
+#[must_use]
+pub fn ballistic_checks(s: &Summary) -> Vec<Check> {
+    vec![
+        check("§9.2", "descent time", "ballistic", 114.45, s.descent_time_s.map(|t| t / 60.0), 0.01, "rel", "min"),
+        check("§9.2", "gliding range", "ballistic", 68.09, s.range_m.map(|r| r / 1000.0), 0.01, "rel", "km"),
+        check("§9.2", "vertical touchdown velocity", "ballistic", 3.63, s.touchdown_vz_mps, 0.01, "rel", "m/s"),
+        check("§9.2", "horizontal touchdown velocity", "ballistic", 6.20, s.touchdown_vh_mps, 0.01, "rel", "m/s"),
+        check("Fig. 9.3", "angle of attack (mean after 500 s)", "ballistic", 27.8, s.alpha_mean_deg, 0.1, "abs", "deg"),
+        check("Fig. 9.4", "sideslip (max |east| as proxy: no lateral motion)", "ballistic", 0.0, Some(s.max_abs_east_m), 1e-3, "abs", "m"),
+    ]
+}
+
+/// Fly every validation scenario and compare.
+pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
+    let sc = scenario::load("ballistic").map_err(ValidateError::Scenario)?;
+    let out = run(&sc, &RunOptions { seed, out: None, progress }).map_err(ValidateError::Run)?;
+    Ok(ballistic_checks(&out.summary))
+}
+
+/// Why validation could not run.
+#[derive(Debug)]
+pub enum ValidateError {
+    /// A built-in scenario failed to load (a packaging bug).
+    Scenario(scenario::ScenarioError),
+    /// A run failed.
+    Run(RunError),
+}
+
+impl core::fmt::Display for ValidateError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ValidateError::Scenario(e) => write!(f, "{e}"),
+            ValidateError::Run(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for ValidateError {}
+
+/// The table as text.
+#[must_use]
+pub fn format_table(checks: &[Check]) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "{:<9} {:<40} {:<10} {:>10} {:>12} {:>10} {:<5} {}\n",
+        "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
+    ));
+    for c in checks {
+        let tol = if c.tolerance_kind == "rel" { format!("±{:.1} %", c.tolerance * 100.0) } else { format!("±{}", c.tolerance) };
+        s.push_str(&format!(
+            "{:<9} {:<40} {:<10} {:>10.3} {:>12.4} {:>10} {:<5} {}\n",
+            c.figure,
+            c.quantity,
+            c.scenario,
+            c.thesis,
+            c.ours,
+            tol,
+            c.unit,
+            if c.pass { "PASS" } else { "FAIL" }
+        ));
+    }
+    let passed = checks.iter().filter(|c| c.pass).count();
+    s.push_str(&format!("{} passed, {} failed\n", passed, checks.len() - passed));
+    s
+}
