@@ -40,6 +40,8 @@ pub struct Summary {
     pub max_abs_roll_deg: f64,
     /// [deg] largest |yaw| of canopy or payload during the flight.
     pub max_abs_yaw_deg: f64,
+    /// [deg] largest |sideslip| of the canopy during the flight.
+    pub max_abs_sideslip_deg: f64,
     /// Frames sent plant → fsw.
     pub frames_to_fsw: u64,
     /// Frames sent fsw → plant.
@@ -80,6 +82,7 @@ pub struct Accumulator {
     max_abs_east_m: f64,
     max_abs_roll_deg: f64,
     max_abs_yaw_deg: f64,
+    max_abs_beta_deg: f64,
 }
 
 /// [s] samples before this time are left out of the means (the release transient).
@@ -98,6 +101,13 @@ impl Accumulator {
         let yaw = truth.euler_canopy_deg[2].abs().max(truth.euler_payload_deg[2].abs());
         self.max_abs_roll_deg = self.max_abs_roll_deg.max(roll);
         self.max_abs_yaw_deg = self.max_abs_yaw_deg.max(yaw);
+        self.max_abs_beta_deg = self.max_abs_beta_deg.max(truth.beta_deg.abs());
+    }
+
+    /// [deg] largest |β|.
+    #[must_use]
+    pub fn max_abs_beta_deg(&self) -> f64 {
+        self.max_abs_beta_deg
     }
 
     /// [deg] mean α after settling.

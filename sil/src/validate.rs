@@ -57,7 +57,8 @@ pub fn ballistic_checks(s: &Summary) -> Vec<Check> {
         check("§9.2", "vertical touchdown velocity", "ballistic", 3.63, s.touchdown_vz_mps, 0.01, "rel", "m/s"),
         check("§9.2", "horizontal touchdown velocity", "ballistic", 6.20, s.touchdown_vh_mps, 0.01, "rel", "m/s"),
         check("Fig. 9.3", "angle of attack (mean after 500 s)", "ballistic", 27.8, s.alpha_mean_deg, 0.1, "abs", "deg"),
-        check("Fig. 9.4", "sideslip (max |east| as proxy: no lateral motion)", "ballistic", 0.0, Some(s.max_abs_east_m), 1e-3, "abs", "m"),
+        check("Fig. 9.4", "sideslip, largest |β|", "ballistic", 0.0, Some(s.max_abs_sideslip_deg), 1e-6, "abs", "deg"),
+        check("§9.2", "symmetry: |East| at touchdown", "ballistic", 0.0, s.touchdown_east_m.map(f64::abs), 1e-3, "abs", "m"),
     ]
 }
 

@@ -1,1 +1,30 @@
-//! System tests live in this crate's test targets.
+//! Helpers shared by the system tests.
+
+use std::path::Path;
+
+use sil::run::{run, RunOptions, RunOutput};
+use sil::scenario::{self, LoadedScenario, ScenarioOrigin};
+
+/// Load a built-in scenario, panicking with the loader's message (tests only).
+#[must_use]
+pub fn builtin(name: &str) -> LoadedScenario {
+    scenario::load(name).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Parse an inline scenario (tests only).
+#[must_use]
+pub fn inline(source: &str) -> LoadedScenario {
+    scenario::parse(source, ScenarioOrigin::File("inline.toml".into())).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Fly a scenario, optionally recording to `out`.
+#[must_use]
+pub fn fly(sc: &LoadedScenario, seed: u64, out: Option<&Path>) -> RunOutput {
+    run(sc, &RunOptions { seed, out: out.map(Path::to_path_buf), progress: false }).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Relative deviation |ours − reference| / |reference|.
+#[must_use]
+pub fn rel(ours: f64, reference: f64) -> f64 {
+    (ours - reference).abs() / reference.abs()
+}
