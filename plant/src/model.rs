@@ -179,6 +179,61 @@ pub fn euler_rates(euler: &Vector3<f64>, omega: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(p + qr * st / ct, q * cf - r * sf, qr / ct)
 }
 
+/// Solve A·x = b for a dense N×N system by Gaussian elimination with partial (row)
+/// pivoting, on the stack. `None` when a pivot vanishes (singular to working precision).
+/// Written out for the fixed size because the generic LU spends more time in its
+/// bookkeeping than in the 12×12 arithmetic.
+#[must_use]
+pub fn solve_dense<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+    // Row-major working copy: m[r][c], with the right-hand side in x.
+    let mut m = [[0.0f64; N]; N];
+    let mut x = [0.0f64; N];
+    for r in 0..N {
+        for c in 0..N {
+            m[r][c] = a[(r, c)];
+        }
+        x[r] = b[r];
+    }
+    let scale = a.amax().max(f64::MIN_POSITIVE);
+    for k in 0..N {
+        let mut piv = k;
+        let mut best = m[k][k].abs();
+        for r in (k + 1)..N {
+            let v = m[r][k].abs();
+            if v > best {
+                best = v;
+                piv = r;
+            }
+        }
+        if best <= scale * 1e-14 {
+            return None;
+        }
+        if piv != k {
+            m.swap(piv, k);
+            x.swap(piv, k);
+        }
+        let inv = 1.0 / m[k][k];
+        let row_k = m[k];
+        for r in (k + 1)..N {
+            let f = m[r][k] * inv;
+            if f != 0.0 {
+                for c in (k + 1)..N {
+                    m[r][c] -= f * row_k[c];
+                }
+                x[r] -= f * x[k];
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let mut acc = x[k];
+        for c in (k + 1)..N {
+            acc -= m[k][c] * x[c];
+        }
+        x[k] = acc / m[k][k];
+    }
+    Some(SVector::<f64, N>::from_column_slice(&x))
+}
+
 /// Geometry and mass properties derived once from the parameters (thesis §9.2, Table 9.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -422,7 +477,7 @@ impl Model {
         rhs.fixed_rows_mut::<3>(3).copy_from(&b2);
         rhs.fixed_rows_mut::<3>(6).copy_from(&b3);
         rhs.fixed_rows_mut::<3>(9).copy_from(&b4);
-        let sol = a.lu().solve(&rhs).ok_or(ModelError::SingularSystem)?;
+        let sol = solve_dense(&a, &rhs).ok_or(ModelError::SingularSystem)?;
         let dw_b = sol.fixed_rows::<3>(0).into_owned();
         let dw_p = sol.fixed_rows::<3>(3).into_owned();
         let dv_c = sol.fixed_rows::<3>(6).into_owned();
@@ -461,6 +516,25 @@ mod tests {
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()
+    }
+
+    #[test]
+    fn dense_solver_matches_nalgebra_lu_and_rejects_singular() {
+        let mut a = SMatrix::<f64, 12, 12>::zeros();
+        for r in 0..12 {
+            for c in 0..12 {
+                a[(r, c)] = ((r * 7 + c * 3) % 11) as f64 - 5.0 + if r == c { 0.5 } else { 0.0 };
+            }
+        }
+        let b = SVector::<f64, 12>::from_fn(|i, _| i as f64 - 3.0);
+        let ours = solve_dense(&a, &b).unwrap();
+        let reference = a.lu().solve(&b).unwrap();
+        assert!((ours - reference).norm() < 1e-9 * reference.norm());
+        assert!((a * ours - b).norm() < 1e-9);
+        let mut singular = a;
+        let row = singular.row(2).into_owned();
+        singular.set_row(5, &row);
+        assert!(solve_dense(&singular, &b).is_none());
     }
 
     #[test]

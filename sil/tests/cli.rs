@@ -1,0 +1,84 @@
+//! The `sil` binary: exit status and messages on good and bad input.
+
+use std::process::Command;
+
+fn sil() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sil"))
+}
+
+#[test]
+fn scenarios_lists_ballistic_with_its_description() {
+    let out = sil().arg("scenarios").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = text.lines().find(|l| l.starts_with("ballistic ")).expect("ballistic listed");
+    assert!(line.contains("40 km"), "{line}");
+}
+
+#[test]
+fn bad_scenario_file_fails_with_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("typo.toml");
+    std::fs::write(&path, "[scenario]\nname = \"typo\"\ndescription = \"d\"\n\n[plant.geometry]\nspann_m = 3.0\n").unwrap();
+    let out = sil().args(["run", "--scenario"]).arg(&path).arg("--quiet").output().unwrap();
+    assert!(!out.status.success());
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("typo.toml:6:1"), "{err}");
+    assert!(err.contains("spann_m"), "{err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn out_of_range_value_fails_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("range.toml");
+    std::fs::write(&path, "[scenario]\nname = \"r\"\ndescription = \"d\"\n[initial]\naltitude_m = -5.0\n").unwrap();
+    let out = sil().args(["run", "--scenario"]).arg(&path).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("range.toml:5:"), "{err}");
+    assert!(err.contains("initial.altitude_m"), "{err}");
+}
+
+#[test]
+fn unknown_scenario_name_lists_the_builtins() {
+    let out = sil().args(["run", "--scenario", "balistic"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("ballistic"), "{err}");
+}
+
+#[test]
+fn wrong_cli_argument_is_a_usage_error() {
+    let out = sil().args(["run", "--scenario", "ballistic", "--seed", "minus-one"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--seed"), "{err}");
+}
+
+#[test]
+fn truncated_log_is_reported_not_panicked_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("short.mcap");
+    let scenario = dir.path().join("short.toml");
+    std::fs::write(
+        &scenario,
+        "[scenario]\nname = \"short\"\ndescription = \"d\"\n[plant.sensors]\nperfect = true\n[stop]\nmax_time_s = 30.0\n",
+    )
+    .unwrap();
+    let run = sil().args(["run", "--quiet", "--scenario"]).arg(&scenario).arg("--out").arg(&log).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let bytes = std::fs::read(&log).unwrap();
+    std::fs::write(&log, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let out = sil().arg("inspect").arg(&log).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("truncated"), "{text}");
+    assert!(text.contains("/plant/tick"), "{text}");
+    // A file that is not MCAP at all: clear error, exit 1.
+    std::fs::write(&log, b"not an mcap file").unwrap();
+    let out = sil().arg("inspect").arg(&log).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("short.mcap"));
+}
