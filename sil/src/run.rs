@@ -104,16 +104,44 @@ pub struct RunOutput {
     pub final_truth: Truth,
 }
 
-/// What the plant thread hands to the recorder each tick.
-struct TickRecord {
-    frames: Vec<(Topic, u64, u32, Vec<u8>)>,
-    truth: Option<(u64, Truth)>,
-}
-
 /// The plant thread's result.
 struct PlantEnd {
     summary_parts: PlantSummary,
     final_truth: Truth,
+    writer: Option<LogWriter>,
+}
+
+/// The recorder lives on the plant thread: the plant side sees every frame of both
+/// directions in bus order, and a third busy thread would only compete for the two
+/// cores with the lockstep pair.
+struct Recorder {
+    writer: Option<LogWriter>,
+    truth_seq: u32,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Recorder {
+    fn frame(&mut self, topic: Topic, header: &Header, frame: &[u8]) -> Result<(), LogError> {
+        match self.writer.as_mut() {
+            Some(w) => w.write_frame(topic, header.time_us, header.seq, frame),
+            None => Ok(()),
+        }
+    }
+
+    fn truth(&mut self, time_us: u64, truth: &Truth) -> Result<(), LogError> {
+        if let Some(w) = self.writer.as_mut() {
+            w.write_truth(time_us, self.truth_seq, truth)?;
+            self.truth_seq = self.truth_seq.wrapping_add(1);
+        }
+        Ok(())
+    }
+
+    fn progress(&self, truth: &Truth) {
+        if let Some(b) = &self.bar {
+            b.set_position(truth.time_s as u64);
+            b.set_message(format!("h = {:>6.0} m", truth.altitude_m));
+        }
+    }
 }
 
 struct PlantSummary {
@@ -135,7 +163,7 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
             Ok(v) => return Ok(v),
             Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
             Err(crossbeam_channel::TryRecvError::Empty) => {
-                if i < SPIN_TRIES / 2 {
+                if i < SPIN_TRIES - 100 {
                     std::hint::spin_loop();
                 } else {
                     thread::yield_now();
@@ -147,7 +175,7 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
 }
 
 /// Polls before [`recv_spin`] blocks.
-const SPIN_TRIES: u32 = 2_000;
+const SPIN_TRIES: u32 = 20_000;
 
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
@@ -175,11 +203,11 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         }
         None => None,
     };
-    let record = writer.is_some();
+    let bar = progress_bar(options.progress, sc.stop.max_time_s, &sc.meta.name);
+    let recorder = Recorder { writer: writer.take(), truth_seq: 0, bar: bar.clone() };
 
     let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
     let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
-    let (log_tx, log_rx) = bounded::<TickRecord>(256);
 
     let fsw_handle = thread::Builder::new()
         .name("fsw".into())
@@ -187,48 +215,17 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         .map_err(|_| RunError::Thread("fsw"))?;
     let plant_handle = thread::Builder::new()
         .name("plant".into())
-        .spawn(move || {
-            plant_thread(plant, sensors, max_ticks, stop_at_touchdown, record, &to_fsw_tx, &from_fsw_rx, &log_tx)
-        })
+        .spawn(move || plant_thread(plant, sensors, max_ticks, stop_at_touchdown, recorder, &to_fsw_tx, &from_fsw_rx))
         .map_err(|_| RunError::Thread("plant"))?;
-
-    // Recorder and progress, on this thread.
-    let bar = progress_bar(options.progress, sc.stop.max_time_s, &sc.meta.name);
-    let mut write_result: Result<(), LogError> = Ok(());
-    let mut truth_seq = 0u32;
-    for rec in log_rx.iter() {
-        if let Some(w) = writer.as_mut() {
-            if write_result.is_ok() {
-                for (topic, time_us, seq, bytes) in &rec.frames {
-                    if let Err(e) = w.write_frame(*topic, *time_us, *seq, bytes) {
-                        write_result = Err(e);
-                        break;
-                    }
-                }
-                if let (Some((time_us, truth)), Ok(())) = (&rec.truth, &write_result) {
-                    if let Err(e) = w.write_truth(*time_us, truth_seq, truth) {
-                        write_result = Err(e);
-                    }
-                    truth_seq = truth_seq.wrapping_add(1);
-                }
-            }
-        }
-        if let Some((_, truth)) = &rec.truth {
-            if let Some(b) = &bar {
-                b.set_position(truth.time_s as u64);
-                b.set_message(format!("h = {:>6.0} m", truth.altitude_m));
-            }
-        }
-    }
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
 
     let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
     let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
-    let end = plant_result?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut end = plant_result?;
     fsw_result?;
-    write_result?;
+    let writer = end.writer.take();
 
     let p = end.summary_parts;
     let td = p.touchdown.as_ref();
@@ -288,15 +285,15 @@ fn plant_thread(
     mut sensors: Sensors,
     max_ticks: u64,
     stop_at_touchdown: bool,
-    record: bool,
+    mut recorder: Recorder,
     to_fsw: &Sender<Vec<u8>>,
     from_fsw: &Receiver<Vec<u8>>,
-    log: &Sender<TickRecord>,
 ) -> Result<PlantEnd, RunError> {
     let truth_every = u64::from(FSW_RATE_HZ / TRUTH_LOG_RATE_HZ);
     let mut acc = Accumulator::default();
     let mut msgs: Vec<BusMessage> = Vec::with_capacity(8);
     let (mut frames_to_fsw, mut frames_from_fsw, mut fsw_rejected) = (0u64, 0u64, 0u32);
+    let mut framed: Vec<u8> = Vec::with_capacity(MAX_FRAME_LEN);
     let mut tick: u64 = 0;
     loop {
         let time_us = tick * FSW_DT_US;
@@ -308,15 +305,11 @@ fn plant_thread(
         msgs.clear();
         sensors.sample(tick, time_us, &plant, &mut msgs);
         msgs.push(BusMessage::Tick(TickSync { header: Header { seq: tick as u32, time_us }, tick }));
-        let mut bytes = Vec::with_capacity(msgs.len() * 64);
-        let mut rec = TickRecord { frames: Vec::new(), truth: None };
+        let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
         for m in &msgs {
             let start = bytes.len();
             encode_into(m, &mut bytes).map_err(RunError::Encode)?;
-            if record {
-                let h = m.header();
-                rec.frames.push((m.topic(), h.time_us, h.seq, bytes[start..].to_vec()));
-            }
+            recorder.frame(m.topic(), m.header(), &bytes[start..])?;
         }
         frames_to_fsw += msgs.len() as u64;
         if to_fsw.send(bytes).is_err() {
@@ -334,21 +327,19 @@ fn plant_thread(
                 BusMessage::Telemetry(t) => fsw_rejected = t.messages_rejected,
                 _ => {}
             }
-            if record {
-                let h = msg.header();
-                let mut framed = frame.to_vec();
+            if recorder.writer.is_some() {
+                framed.clear();
+                framed.extend_from_slice(frame);
                 framed.push(0);
-                rec.frames.push((msg.topic(), h.time_us, h.seq, framed));
+                recorder.frame(msg.topic(), msg.header(), &framed)?;
             }
         }
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
         plant.apply_command(&command);
 
-        if record && tick % truth_every == 0 {
-            rec.truth = Some((time_us, truth));
-        }
-        if (record || tick % truth_every == 0) && log.send(rec).is_err() {
-            return Err(RunError::Thread("recorder"));
+        if tick % truth_every == 0 {
+            recorder.truth(time_us, &truth)?;
+            recorder.progress(&truth);
         }
 
         // 3. Integrate to t_{k+1}.
@@ -365,11 +356,8 @@ fn plant_thread(
         }
     }
     let final_truth = plant.truth();
-    if record {
-        let t_us = (final_truth.time_s * 1e6).round() as u64;
-        // The final (touchdown) state, so the log ends where the flight ended.
-        let _ = log.send(TickRecord { frames: Vec::new(), truth: Some((t_us, final_truth)) });
-    }
+    // The final (touchdown) state, so the log ends where the flight ended.
+    recorder.truth((final_truth.time_s * 1e6).round() as u64, &final_truth)?;
     Ok(PlantEnd {
         summary_parts: PlantSummary {
             touchdown: plant.touchdown().copied(),
@@ -380,6 +368,7 @@ fn plant_thread(
             sim_time_s: plant.time_s(),
         },
         final_truth,
+        writer: recorder.writer,
     })
 }
 
