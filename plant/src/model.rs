@@ -234,6 +234,85 @@ pub fn solve_dense<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) 
     Some(SVector::<f64, N>::from_column_slice(&x))
 }
 
+/// The blocks of eq. 9.48:
+///
+/// ```text
+/// ┌ −m_B·S_rCB        0             m_B·T_B       T_B        ┐ ┌ ω̇_B ┐   ┌ B1 ┐
+/// │  0            −(M_P+M_F)·S_rCP  (M_P+M_F)·T_P  −T_P       │ │ ω̇_P │ = │ B2 │
+/// │  I_B              0             0             −S_rCB·T_B │ │ V̇_C │   │ B3 │
+/// └  0              I_P+I_F         0              S_rCP·T_P ┘ └ F_C ┘   └ B4 ┘
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct System948 {
+    /// [kg] payload mass m_B.
+    pub m_b: f64,
+    /// [kg] canopy mass matrix M_P + M_F.
+    pub mass_p: Matrix3<f64>,
+    /// [kg·m²] payload inertia I_B.
+    pub inertia_b: Matrix3<f64>,
+    /// [kg·m²] canopy inertia I_P + I_F.
+    pub inertia_p: Matrix3<f64>,
+    /// S(r_CB).
+    pub s_rcb: Matrix3<f64>,
+    /// S(r_CP).
+    pub s_rcp: Matrix3<f64>,
+    /// T_B (G → payload).
+    pub t_b: Matrix3<f64>,
+    /// T_P (G → canopy).
+    pub t_p: Matrix3<f64>,
+    /// [B1, B2, B3, B4].
+    pub rhs: [Vector3<f64>; 4],
+}
+
+impl System948 {
+    /// The assembled 12×12 matrix and right-hand side.
+    #[must_use]
+    pub fn dense(&self) -> (SMatrix<f64, 12, 12>, SVector<f64, 12>) {
+        let mut a = SMatrix::<f64, 12, 12>::zeros();
+        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-self.m_b * self.s_rcb));
+        a.fixed_view_mut::<3, 3>(0, 6).copy_from(&(self.m_b * self.t_b));
+        a.fixed_view_mut::<3, 3>(0, 9).copy_from(&self.t_b);
+        a.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-self.mass_p * self.s_rcp));
+        a.fixed_view_mut::<3, 3>(3, 6).copy_from(&(self.mass_p * self.t_p));
+        a.fixed_view_mut::<3, 3>(3, 9).copy_from(&(-self.t_p));
+        a.fixed_view_mut::<3, 3>(6, 0).copy_from(&self.inertia_b);
+        a.fixed_view_mut::<3, 3>(6, 9).copy_from(&(-self.s_rcb * self.t_b));
+        a.fixed_view_mut::<3, 3>(9, 3).copy_from(&self.inertia_p);
+        a.fixed_view_mut::<3, 3>(9, 9).copy_from(&(self.s_rcp * self.t_p));
+        let mut rhs = SVector::<f64, 12>::zeros();
+        for (i, b) in self.rhs.iter().enumerate() {
+            rhs.fixed_rows_mut::<3>(3 * i).copy_from(b);
+        }
+        (a, rhs)
+    }
+
+    /// Solve the 12×12 system exactly by block elimination of its zero blocks: rows 3–4
+    /// give ω̇_B and ω̇_P in terms of F_C, row 1 then gives V̇_C, and row 2 leaves a 3×3
+    /// system for F_C. Same solution as dense elimination of [`System948::dense`]
+    /// (checked by a test to 1e-10), a fraction of the work. `None` if singular.
+    #[must_use]
+    pub fn solve(&self) -> Option<[Vector3<f64>; 4]> {
+        let [b1, b2, b3, b4] = self.rhs;
+        let inv_ib = self.inertia_b.try_inverse()?;
+        let inv_ip = self.inertia_p.try_inverse()?;
+        let id = Matrix3::identity();
+        // Row 3: ω̇_B = I_B⁻¹·(B3 + S_rCB·T_B·F).  Row 4: ω̇_P = I_P⁻¹·(B4 − S_rCP·T_P·F).
+        // Row 1: m_B·T_B·V̇ = c1 − (1 − m_B·S_rCB·I_B⁻¹·S_rCB)·T_B·F.
+        let c1 = b1 + self.m_b * (self.s_rcb * (inv_ib * b3));
+        let k_b = (id - self.m_b * (self.s_rcb * inv_ib * self.s_rcb)) * self.t_b;
+        // Row 2: M·T_P·V̇ + (M·S_rCP·I_P⁻¹·S_rCP − 1)·T_P·F = c2.
+        let c2 = b2 + self.mass_p * (self.s_rcp * (inv_ip * b4));
+        let l_p = (self.mass_p * (self.s_rcp * inv_ip * self.s_rcp) - id) * self.t_p;
+        let g = self.mass_p * self.t_p * self.t_b.transpose() / self.m_b; // M·T_P·T_Bᵀ/m_B
+        let f_c = (l_p - g * k_b).try_inverse()? * (c2 - g * c1);
+        let dv_c = self.t_b.transpose() * (c1 - k_b * f_c) / self.m_b;
+        let dw_b = inv_ib * (b3 + self.s_rcb * (self.t_b * f_c));
+        let dw_p = inv_ip * (b4 - self.s_rcp * (self.t_p * f_c));
+        let out = [dw_b, dw_p, dv_c, f_c];
+        out.iter().all(|v| v.iter().all(|x| x.is_finite())).then_some(out)
+    }
+}
+
 /// Geometry and mass properties derived once from the parameters (thesis §9.2, Table 9.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -461,27 +540,18 @@ impl Model {
         let b4 = m_ap - om_p * (inertia_p * w_p);
 
         // The 12×12 system, eq. 9.48; unknowns [ω̇_B, ω̇_P, V̇_C, F_C].
-        let mut a = SMatrix::<f64, 12, 12>::zeros();
-        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-m_b * self.s_rcb));
-        a.fixed_view_mut::<3, 3>(0, 6).copy_from(&(m_b * t_b));
-        a.fixed_view_mut::<3, 3>(0, 9).copy_from(&t_b);
-        a.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-mass_p * self.s_rcp));
-        a.fixed_view_mut::<3, 3>(3, 6).copy_from(&(mass_p * t_p));
-        a.fixed_view_mut::<3, 3>(3, 9).copy_from(&(-t_p));
-        a.fixed_view_mut::<3, 3>(6, 0).copy_from(&inertia_b);
-        a.fixed_view_mut::<3, 3>(6, 9).copy_from(&(-self.s_rcb * t_b));
-        a.fixed_view_mut::<3, 3>(9, 3).copy_from(&inertia_p);
-        a.fixed_view_mut::<3, 3>(9, 9).copy_from(&(self.s_rcp * t_p));
-        let mut rhs = SVector::<f64, 12>::zeros();
-        rhs.fixed_rows_mut::<3>(0).copy_from(&b1);
-        rhs.fixed_rows_mut::<3>(3).copy_from(&b2);
-        rhs.fixed_rows_mut::<3>(6).copy_from(&b3);
-        rhs.fixed_rows_mut::<3>(9).copy_from(&b4);
-        let sol = solve_dense(&a, &rhs).ok_or(ModelError::SingularSystem)?;
-        let dw_b = sol.fixed_rows::<3>(0).into_owned();
-        let dw_p = sol.fixed_rows::<3>(3).into_owned();
-        let dv_c = sol.fixed_rows::<3>(6).into_owned();
-        let f_c = sol.fixed_rows::<3>(9).into_owned();
+        let system = System948 {
+            m_b,
+            mass_p,
+            inertia_b,
+            inertia_p,
+            s_rcb: self.s_rcb,
+            s_rcp: self.s_rcp,
+            t_b,
+            t_p,
+            rhs: [b1, b2, b3, b4],
+        };
+        let [dw_b, dw_p, dv_c, f_c] = system.solve().ok_or(ModelError::SingularSystem)?;
 
         // Kinematics, eq. 9.53–9.57 (reading 9).
         let r_pos = env.planet_radius_m + h;
@@ -535,6 +605,40 @@ mod tests {
         let row = singular.row(2).into_owned();
         singular.set_row(5, &row);
         assert!(solve_dense(&singular, &b).is_none());
+    }
+
+    #[test]
+    fn block_solution_of_9_48_equals_the_dense_solution() {
+        let model = Model::new(&PlantParams::default());
+        let rho = 2.0;
+        for k in 0..50 {
+            let f = k as f64;
+            let e_p = Vector3::new(0.3 * (f * 0.7).sin(), 0.4 * (f * 1.3).cos(), f * 0.5);
+            let e_b = Vector3::new(-0.2 * (f * 0.9).cos(), 0.3 * (f * 0.4).sin(), f * 0.5 + 0.1);
+            let system = System948 {
+                m_b: 200.0,
+                mass_p: Matrix3::from_diagonal_element(model.canopy_moving_mass_kg(rho)) + model.apparent_mass(rho),
+                inertia_b: model.payload_inertia,
+                inertia_p: model.canopy_inertia(rho) + model.apparent_inertia(rho),
+                s_rcb: skew(&model.r_cb_m),
+                s_rcp: skew(&model.r_cp_m),
+                t_b: rotation_g_to_body(&e_b),
+                t_p: rotation_g_to_body(&e_p),
+                rhs: [
+                    Vector3::new(f.sin(), 2.0, 270.0 + f),
+                    Vector3::new(-3.0, f.cos(), -260.0),
+                    Vector3::new(0.5, -0.2 * f, 0.1),
+                    Vector3::new(10.0 * f.sin(), 40.0, -5.0),
+                ],
+            };
+            let blocks = system.solve().unwrap();
+            let (a, rhs) = system.dense();
+            let dense = solve_dense(&a, &rhs).unwrap();
+            for (i, v) in blocks.iter().enumerate() {
+                let d = dense.fixed_rows::<3>(3 * i).into_owned();
+                assert!((v - d).norm() <= 1e-10 * (1.0 + d.norm()), "block {i}, case {k}: {v} vs {d}");
+            }
+        }
     }
 
     #[test]

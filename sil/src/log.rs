@@ -313,6 +313,12 @@ impl LogWriter {
             .profile("")
             .library(format!("titan-sil {}", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
+            // Per-message indexes (16 bytes per message, uncompressed, outside the
+            // chunks) would be ~40 % of a descent's log; the chunk indexes in the summary
+            // are what the indexed reader and Foxglove seek by.
+            .emit_message_indexes(false)
+            .chunk_size(Some(4 * 1024 * 1024))
+            .compression_level(1)
             // Single-threaded zstd: the output must not depend on the machine.
             .compression_threads(0);
         let mut writer = options

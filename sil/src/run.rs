@@ -108,30 +108,54 @@ pub struct RunOutput {
 struct PlantEnd {
     summary_parts: PlantSummary,
     final_truth: Truth,
-    writer: Option<LogWriter>,
 }
 
-/// The recorder lives on the plant thread: the plant side sees every frame of both
-/// directions in bus order, and a third busy thread would only compete for the two
-/// cores with the lockstep pair.
+/// Ticks per batch handed from the plant thread to the recorder thread.
+const RECORD_BATCH_TICKS: u64 = 50;
+
+/// Frames and truth of `RECORD_BATCH_TICKS` ticks, in bus order.
+#[derive(Default)]
+struct Batch {
+    bytes: Vec<u8>,
+    frames: Vec<(Topic, u64, u32, usize, usize)>,
+    truths: Vec<(u64, Truth)>,
+}
+
+/// The plant thread's side of the recorder: it sees every frame of both directions in
+/// bus order and hands them, batched, to the recorder thread, which owns the MCAP
+/// writer. In lockstep only one of plant and fsw computes at a time, so the recorder
+/// has the other core.
 struct Recorder {
-    writer: Option<LogWriter>,
-    truth_seq: u32,
+    tx: Option<Sender<Batch>>,
+    batch: Batch,
     bar: Option<indicatif::ProgressBar>,
 }
 
 impl Recorder {
-    fn frame(&mut self, topic: Topic, header: &Header, frame: &[u8]) -> Result<(), LogError> {
-        match self.writer.as_mut() {
-            Some(w) => w.write_frame(topic, header.time_us, header.seq, frame),
-            None => Ok(()),
+    fn enabled(&self) -> bool {
+        self.tx.is_some()
+    }
+
+    fn frame(&mut self, topic: Topic, header: &Header, frame: &[u8]) {
+        if self.tx.is_some() {
+            let start = self.batch.bytes.len();
+            self.batch.bytes.extend_from_slice(frame);
+            self.batch.frames.push((topic, header.time_us, header.seq, start, frame.len()));
         }
     }
 
-    fn truth(&mut self, time_us: u64, truth: &Truth) -> Result<(), LogError> {
-        if let Some(w) = self.writer.as_mut() {
-            w.write_truth(time_us, self.truth_seq, truth)?;
-            self.truth_seq = self.truth_seq.wrapping_add(1);
+    fn truth(&mut self, time_us: u64, truth: &Truth) {
+        if self.tx.is_some() {
+            self.batch.truths.push((time_us, *truth));
+        }
+    }
+
+    /// Hand over the current batch. `Err` when the recorder thread has stopped (its
+    /// error is reported when it is joined).
+    fn flush(&mut self) -> Result<(), ()> {
+        if let Some(tx) = &self.tx {
+            let batch = core::mem::take(&mut self.batch);
+            tx.send(batch).map_err(|_| ())?;
         }
         Ok(())
     }
@@ -142,6 +166,21 @@ impl Recorder {
             b.set_message(format!("h = {:>6.0} m", truth.altitude_m));
         }
     }
+}
+
+/// The recorder thread: writes every batch, in order, and hands the writer back.
+fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWriter, LogError> {
+    let mut truth_seq = 0u32;
+    for batch in rx.iter() {
+        for &(topic, time_us, seq, start, len) in &batch.frames {
+            writer.write_frame(topic, time_us, seq, &batch.bytes[start..start + len])?;
+        }
+        for (time_us, truth) in &batch.truths {
+            writer.write_truth(*time_us, truth_seq, truth)?;
+            truth_seq = truth_seq.wrapping_add(1);
+        }
+    }
+    Ok(writer)
 }
 
 struct PlantSummary {
@@ -163,7 +202,7 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
             Ok(v) => return Ok(v),
             Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
             Err(crossbeam_channel::TryRecvError::Empty) => {
-                if i < SPIN_TRIES - 100 {
+                if i < SPIN_SPINS {
                     std::hint::spin_loop();
                 } else {
                     thread::yield_now();
@@ -175,7 +214,10 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
 }
 
 /// Polls before [`recv_spin`] blocks.
-const SPIN_TRIES: u32 = 20_000;
+const SPIN_TRIES: u32 = 2000;
+
+/// Of those, busy-wait polls before the rest yield the core.
+const SPIN_SPINS: u32 = 0;
 
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
@@ -204,7 +246,17 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         None => None,
     };
     let bar = progress_bar(options.progress, sc.stop.max_time_s, &sc.meta.name);
-    let recorder = Recorder { writer: writer.take(), truth_seq: 0, bar: bar.clone() };
+    let (record_tx, record_rx) = bounded::<Batch>(64);
+    let recorder_handle = match writer.take() {
+        Some(w) => Some(
+            thread::Builder::new()
+                .name("recorder".into())
+                .spawn(move || recorder_thread(w, &record_rx))
+                .map_err(|_| RunError::Thread("recorder"))?,
+        ),
+        None => None,
+    };
+    let recorder = Recorder { tx: recorder_handle.as_ref().map(|_| record_tx), batch: Batch::default(), bar: bar.clone() };
 
     let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
     let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
@@ -223,9 +275,12 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let mut end = plant_result?;
+    let writer = match recorder_handle {
+        Some(h) => Some(h.join().map_err(|_| RunError::Thread("recorder"))??),
+        None => None,
+    };
+    let end = plant_result?;
     fsw_result?;
-    let writer = end.writer.take();
 
     let p = end.summary_parts;
     let td = p.touchdown.as_ref();
@@ -309,7 +364,7 @@ fn plant_thread(
         for m in &msgs {
             let start = bytes.len();
             encode_into(m, &mut bytes).map_err(RunError::Encode)?;
-            recorder.frame(m.topic(), m.header(), &bytes[start..])?;
+            recorder.frame(m.topic(), m.header(), &bytes[start..]);
         }
         frames_to_fsw += msgs.len() as u64;
         if to_fsw.send(bytes).is_err() {
@@ -327,18 +382,18 @@ fn plant_thread(
                 BusMessage::Telemetry(t) => fsw_rejected = t.messages_rejected,
                 _ => {}
             }
-            if recorder.writer.is_some() {
+            if recorder.enabled() {
                 framed.clear();
                 framed.extend_from_slice(frame);
                 framed.push(0);
-                recorder.frame(msg.topic(), msg.header(), &framed)?;
+                recorder.frame(msg.topic(), msg.header(), &framed);
             }
         }
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
         plant.apply_command(&command);
 
         if tick % truth_every == 0 {
-            recorder.truth(time_us, &truth)?;
+            recorder.truth(time_us, &truth);
             recorder.progress(&truth);
         }
 
@@ -351,13 +406,20 @@ fn plant_thread(
             }
         }
         tick += 1;
+        if tick % RECORD_BATCH_TICKS == 0 && recorder.flush().is_err() {
+            // The recorder stopped on an error: stop flying; the error comes from its join.
+            break;
+        }
         if (landed && stop_at_touchdown) || tick >= max_ticks {
             break;
         }
     }
     let final_truth = plant.truth();
     // The final (touchdown) state, so the log ends where the flight ended.
-    recorder.truth((final_truth.time_s * 1e6).round() as u64, &final_truth)?;
+    recorder.truth((final_truth.time_s * 1e6).round() as u64, &final_truth);
+    // A failed hand-over means the recorder stopped on an error, reported at its join.
+    let _ = recorder.flush();
+    drop(recorder);
     Ok(PlantEnd {
         summary_parts: PlantSummary {
             touchdown: plant.touchdown().copied(),
@@ -368,7 +430,6 @@ fn plant_thread(
             sim_time_s: plant.time_s(),
         },
         final_truth,
-        writer: recorder.writer,
     })
 }
 
