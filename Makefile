@@ -28,8 +28,17 @@ run:
 test:
 	$(CARGO) test --release --workspace
 
+# Criterion benches (plant derivative/step, 600 s SIL runs), then the whole ballistic
+# descent through `sil run` without and with MCAP: wall time and log size.
 bench:
 	$(CARGO) bench -p sil
+	$(CARGO) build --release -p sil
+	mkdir -p $(OUT)
+	./target/release/sil run --scenario ballistic --quiet --summary $(OUT)/bench_nolog.json > /dev/null
+	./target/release/sil run --scenario ballistic --quiet --out $(OUT)/bench.mcap --summary $(OUT)/bench_mcap.json > /dev/null
+	@echo "full ballistic descent, no log:   $$(grep wall_time_s $(OUT)/bench_nolog.json)"
+	@echo "full ballistic descent, MCAP log: $$(grep wall_time_s $(OUT)/bench_mcap.json)"
+	@echo "MCAP size: $$(stat -c %s $(OUT)/bench.mcap) bytes"
 
 # Per target: rustup's toolchain if `rustup target list --installed` has the target,
 # otherwise Debian's rustc-web with -Zbuild-std=core (see tools/fsw-embedded.sh).

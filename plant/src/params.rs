@@ -260,13 +260,13 @@ impl Default for GustWind {
     }
 }
 
-/// Sensor noise. With `perfect` every sensor reports the truth exactly (thesis' idealised
+/// Sensor noise. With `perfect_sensors` every sensor reports the truth exactly (thesis' idealised
 /// knowledge, "all states known").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorParams {
     /// Report truth without noise. Default false.
-    pub perfect: bool,
+    pub perfect_sensors: bool,
     /// [m] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see README).
     pub nav_position_sigma_m: f64,
     /// [m/s] navigation-fix ground-velocity noise σ per axis (Table 13.1). Default 0.1.
@@ -292,7 +292,7 @@ pub struct SensorParams {
 impl Default for SensorParams {
     fn default() -> Self {
         Self {
-            perfect: false,
+            perfect_sensors: false,
             nav_position_sigma_m: 1.0,
             nav_velocity_sigma_mps: 0.1,
             airspeed_sigma_mps: 0.2,

@@ -107,6 +107,11 @@ pub struct Truth {
     pub latitude_deg: f64,
     /// [deg] longitude of C.
     pub longitude_deg: f64,
+    /// [m] distance of C from the planet centre, r_pos = R + h (eq. 9.58).
+    pub radius_m: f64,
+    /// [m] position of C in the planet-centred planet-fixed frame I of §2.2 (eq. 9.62–9.64;
+    /// 9.64 as printed has sin(l): the z component is r_pos·sin λ).
+    pub position_planet_fixed_m: [f64; 3],
     /// [m/s] NED ground velocity of C.
     pub velocity_ned_mps: [f64; 3],
     /// [deg] canopy Euler angles [φ, θ, ψ].
@@ -346,12 +351,17 @@ impl Plant {
         let s = &self.state;
         let d = &self.last_diag;
         let deg = |v: &Vector3<f64>| [v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()];
+        let radius_m = self.model.params().environment.planet_radius_m + s.altitude_m();
+        let (slat, clat) = s.latitude_rad.sin_cos();
+        let (slon, clon) = s.longitude_rad.sin_cos();
         Truth {
             time_s: self.time_s,
             position_ned_m: s.position_ned_m.into(),
             altitude_m: s.altitude_m(),
             latitude_deg: s.latitude_rad.to_degrees(),
             longitude_deg: s.longitude_rad.to_degrees(),
+            radius_m,
+            position_planet_fixed_m: [radius_m * clat * clon, radius_m * clat * slon, radius_m * slat],
             velocity_ned_mps: s.velocity_ned_mps.into(),
             euler_canopy_deg: deg(&s.euler_canopy_rad),
             euler_payload_deg: deg(&s.euler_payload_rad),

@@ -1,5 +1,5 @@
 //! Sensors the flight software reads, with the thesis' noise (Table 13.1; gyro eq.
-//! 12.23–12.24). With `perfect` set, every sensor reports the truth exactly.
+//! 12.23–12.24). With `perfect_sensors` set, every sensor reports the truth exactly.
 
 use interfaces::rates::{ticks_per_sample, AIR_DATA_RATE_HZ, ATTITUDE_RATE_HZ, GYRO_RATE_HZ, NAV_FIX_RATE_HZ};
 use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, NavFix};
@@ -117,7 +117,7 @@ impl Sensors {
         let s = plant.state();
         let d = plant.diagnostics();
         let p = &self.params;
-        let perfect = p.perfect;
+        let perfect = p.perfect_sensors;
 
         if due(GYRO_RATE_HZ) {
             let omega = s.omega_payload_body_radps;

@@ -236,6 +236,16 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let fsw_config = sc.fsw.to_config();
     let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
     let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
+    tracing::info!(
+        scenario = %sc.meta.name,
+        origin = %scenario.origin,
+        seed = options.seed,
+        fsw_rate_hz = FSW_RATE_HZ,
+        plant_step_s = plant_dt,
+        max_time_s = sc.stop.max_time_s,
+        log = ?options.out,
+        "starting run"
+    );
     let stop_at_touchdown = sc.stop.stop_at_touchdown;
 
     let mut writer = match &options.out {
@@ -283,6 +293,13 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     fsw_result?;
 
     let p = end.summary_parts;
+    match &p.touchdown {
+        Some(td) => tracing::info!(time_s = td.time_s, north_m = td.state.position_ned_m.x, east_m = td.state.position_ned_m.y, "touchdown"),
+        None => tracing::warn!(sim_time_s = p.sim_time_s, "no touchdown before the time limit"),
+    }
+    if p.fsw_rejected > 0 {
+        tracing::warn!(rejected = p.fsw_rejected, "the fsw rejected messages");
+    }
     let td = p.touchdown.as_ref();
     let (max_e, max_roll, max_yaw) = p.acc.extremes();
     let summary = Summary {

@@ -64,7 +64,7 @@ fn truncated_log_is_reported_not_panicked_on() {
     let scenario = dir.path().join("short.toml");
     std::fs::write(
         &scenario,
-        "[scenario]\nname = \"short\"\ndescription = \"d\"\n[plant.sensors]\nperfect = true\n[stop]\nmax_time_s = 30.0\n",
+        "[scenario]\nname = \"short\"\ndescription = \"d\"\n[plant.sensors]\nperfect_sensors = true\n[stop]\nmax_time_s = 30.0\n",
     )
     .unwrap();
     let run = sil().args(["run", "--quiet", "--scenario"]).arg(&scenario).arg("--out").arg(&log).output().unwrap();

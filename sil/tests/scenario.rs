@@ -52,11 +52,11 @@ fn ballistic_has_the_thesis_values() {
     assert_eq!(s.initial.payload_rates_dps, [0.0; 3]);
 
     let mut plant = PlantParams::default();
-    plant.sensors.perfect = true;
+    plant.sensors.perfect_sensors = true;
     plant.drift_wind.enabled = false;
     plant.gust_wind.enabled = false;
     assert_eq!(s.plant, plant);
-    assert!(s.plant.sensors.perfect);
+    assert!(s.plant.sensors.perfect_sensors);
     assert_eq!(s.plant.geometry.span_m, 3.07);
 
     assert_eq!(s.fsw, FswSection::default());
