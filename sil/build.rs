@@ -13,8 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn main() {
-    let manifest_dir =
-        PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+    let manifest_dir = PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let out_dir = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
     println!("cargo:rerun-if-changed=build.rs");
     git_revision(&manifest_dir);
@@ -49,9 +48,7 @@ fn git_revision(manifest_dir: &Path) {
             // packed). Only existing paths are emitted: cargo treats a missing path as
             // always changed.
             let mut watched = vec!["HEAD".to_owned(), "packed-refs".to_owned()];
-            if let Some(r) =
-                git(manifest_dir, &["symbolic-ref", "-q", "HEAD"]).filter(|r| !r.is_empty())
-            {
+            if let Some(r) = git(manifest_dir, &["symbolic-ref", "-q", "HEAD"]).filter(|r| !r.is_empty()) {
                 watched.push(r);
             }
             for name in watched {
@@ -80,8 +77,7 @@ fn git_revision(manifest_dir: &Path) {
                     println!("cargo:rerun-if-changed={}", p.display());
                 }
             }
-            let dirty =
-                git(manifest_dir, &["status", "--porcelain"]).is_some_and(|s| !s.is_empty());
+            let dirty = git(manifest_dir, &["status", "--porcelain"]).is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{head}-dirty")
             } else {
@@ -110,10 +106,7 @@ fn builtin_scenarios(manifest_dir: &Path, out_dir: &Path) {
                 .unwrap_or_else(|| panic!("scenario file name is not UTF-8: {}", path.display()))
                 .to_owned();
             assert!(
-                !name.is_empty()
-                    && name
-                        .chars()
-                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'),
+                !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'),
                 "built-in scenario file {} must be named with [A-Za-z0-9_-] only",
                 path.display()
             );

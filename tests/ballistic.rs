@@ -22,8 +22,17 @@ fn ballistic_reproduces_thesis_9_2_within_one_percent() {
     assert!((27.7..=27.9).contains(&alpha), "mean α {alpha}");
     assert!((27.7..=27.9).contains(&s.touchdown_alpha_deg.unwrap()));
     // Symmetry: no wind, no actuation → no lateral motion at all.
-    assert!(s.touchdown_east_m.unwrap().abs() < 1e-3, "east {}", s.touchdown_east_m.unwrap());
-    assert!(s.max_abs_roll_deg < 1e-9 && s.max_abs_yaw_deg < 1e-9, "roll {} yaw {}", s.max_abs_roll_deg, s.max_abs_yaw_deg);
+    assert!(
+        s.touchdown_east_m.unwrap().abs() < 1e-3,
+        "east {}",
+        s.touchdown_east_m.unwrap()
+    );
+    assert!(
+        s.max_abs_roll_deg < 1e-9 && s.max_abs_yaw_deg < 1e-9,
+        "roll {} yaw {}",
+        s.max_abs_roll_deg,
+        s.max_abs_yaw_deg
+    );
     // The fsw saw every frame and rejected none.
     assert_eq!(s.fsw_messages_rejected, 0);
     assert!(s.frames_to_fsw > 1_000_000);
@@ -45,7 +54,10 @@ fn mirrored_initial_yaw_rate_mirrors_the_lateral_motion() {
     };
     let a = flight(2.0);
     let b = flight(-2.0);
-    assert!(a.position_ned_m.y.abs() > 1.0, "the kick must move the vehicle sideways");
+    assert!(
+        a.position_ned_m.y.abs() > 1.0,
+        "the kick must move the vehicle sideways"
+    );
     assert!((a.position_ned_m.y + b.position_ned_m.y).abs() < 1e-6 * a.position_ned_m.y.abs());
     assert!((a.position_ned_m.x - b.position_ned_m.x).abs() < 1e-6 * a.position_ned_m.x.abs());
     assert!((a.euler_canopy_rad.x + b.euler_canopy_rad.x).abs() < 1e-9);
@@ -67,17 +79,35 @@ fn halving_the_step_changes_touchdown_by_less_than_a_tenth_of_a_percent() {
     let dt = 1.0 / f64::from(interfaces::rates::PLANT_RATE_HZ);
     let (t1, r1, vz1, vh1) = ballistic_touchdown(dt);
     let (t2, r2, vz2, vh2) = ballistic_touchdown(dt / 2.0);
-    for (name, a, b) in [("descent time", t1, t2), ("range", r1, r2), ("vz", vz1, vz2), ("vh", vh1, vh2)] {
+    for (name, a, b) in [
+        ("descent time", t1, t2),
+        ("range", r1, r2),
+        ("vz", vz1, vz2),
+        ("vh", vh1, vh2),
+    ] {
         assert!(rel(a, b) < 1e-3, "{name}: {a} at dt vs {b} at dt/2");
     }
 }
 
 #[test]
 fn touchdown_is_the_interpolated_instant_of_zero_altitude() {
-    let mut plant = Plant::new(&PlantParams::default(), &InitialState { altitude_m: 50.0, ..InitialState::default() }, 0, 0.01).unwrap();
+    let mut plant = Plant::new(
+        &PlantParams::default(),
+        &InitialState {
+            altitude_m: 50.0,
+            ..InitialState::default()
+        },
+        0,
+        0.01,
+    )
+    .unwrap();
     while !plant.step().unwrap() {}
     let td = plant.touchdown().unwrap();
-    assert!(td.state.altitude_m().abs() < 1e-6, "altitude at touchdown {}", td.state.altitude_m());
+    assert!(
+        td.state.altitude_m().abs() < 1e-6,
+        "altitude at touchdown {}",
+        td.state.altitude_m()
+    );
     // Not on the step grid: the instant lies strictly inside a step.
     let steps = td.time_s / 0.01;
     assert!((steps - steps.round()).abs() > 1e-9 || td.state.altitude_m().abs() < 1e-9);

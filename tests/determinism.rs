@@ -20,7 +20,10 @@ fn truth_winds(path: &std::path::Path) -> BTreeMap<u64, [f64; 3]> {
         .map(|m| {
             let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
             let w = &v["wind_ned_mps"];
-            (m.log_time_ns, [w[0].as_f64().unwrap(), w[1].as_f64().unwrap(), w[2].as_f64().unwrap()])
+            (
+                m.log_time_ns,
+                [w[0].as_f64().unwrap(), w[1].as_f64().unwrap(), w[2].as_f64().unwrap()],
+            )
         })
         .collect()
 }
@@ -35,7 +38,11 @@ fn same_scenario_and_seed_give_a_byte_identical_log() {
     let out_b = fly(&sc, 42, Some(&b));
     let bytes_a = std::fs::read(&a).unwrap();
     let bytes_b = std::fs::read(&b).unwrap();
-    assert!(bytes_a.len() > 100_000, "log unexpectedly small: {} bytes", bytes_a.len());
+    assert!(
+        bytes_a.len() > 100_000,
+        "log unexpectedly small: {} bytes",
+        bytes_a.len()
+    );
     assert!(bytes_a == bytes_b, "logs of the same scenario and seed differ");
     assert_eq!(out_a.final_truth, out_b.final_truth);
     // Recording does not change the flight.
@@ -64,7 +71,11 @@ fn another_seed_gives_another_gust_realisation() {
         }
         rms_a += va.iter().map(|x| x * x).sum::<f64>();
     }
-    assert!(differ as f64 > 0.99 * wa.len() as f64, "only {differ} of {} samples differ", wa.len());
+    assert!(
+        differ as f64 > 0.99 * wa.len() as f64,
+        "only {differ} of {} samples differ",
+        wa.len()
+    );
     // The gusts are really there: ~σ = 0.63 m/s per axis at 40 km (Table 12.1).
     let rms = (rms_a / (3.0 * wa.len() as f64)).sqrt();
     assert!(rms > 0.2 && rms < 1.5, "gust rms {rms} m/s");

@@ -71,9 +71,7 @@ impl InputAssembler {
                 self.pending.attitude = Some(*m);
                 true
             }
-            BusMessage::NavFix(m)
-                if m.valid && all_finite(&m.position_ned_m) && all_finite(&m.velocity_ned_mps) =>
-            {
+            BusMessage::NavFix(m) if m.valid && all_finite(&m.position_ned_m) && all_finite(&m.velocity_ned_mps) => {
                 self.pending.nav_fix = Some(*m);
                 true
             }

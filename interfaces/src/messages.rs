@@ -2,9 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{
-    ActuatorCommand, AirData, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix,
-};
+use crate::{ActuatorCommand, AirData, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix};
 
 /// Header carried by every message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

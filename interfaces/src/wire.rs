@@ -26,8 +26,8 @@ use core::fmt;
 use crc::{Crc, CRC_32_ISO_HDLC};
 
 use crate::{
-    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, MotorTelemetry, NavFix, TickSync,
+    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample, Header, MotorTelemetry,
+    NavFix, TickSync,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -75,10 +75,7 @@ const fn max_of(sizes: &[usize]) -> usize {
 
 /// Largest postcard encoding of a [`BusMessage`] (worst case: every varint at its
 /// longest), in bytes.
-pub const MAX_MESSAGE_LEN: usize = TAG
-    + max_of(&[
-        GYRO, ATTITUDE, NAV_FIX, AIR_DATA, MOTOR, TICK, ACTUATOR, TELEMETRY,
-    ]);
+pub const MAX_MESSAGE_LEN: usize = TAG + max_of(&[GYRO, ATTITUDE, NAV_FIX, AIR_DATA, MOTOR, TICK, ACTUATOR, TELEMETRY]);
 
 /// Length of the CRC-32 appended to the postcard body, in bytes.
 pub const CRC_LEN: usize = 4;
@@ -299,10 +296,7 @@ impl fmt::Display for DecodeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DecodeError::Empty => f.write_str("empty frame"),
-            DecodeError::TooLong => write!(
-                f,
-                "frame longer than {MAX_FRAME_LEN} bytes (delimiter included)"
-            ),
+            DecodeError::TooLong => write!(f, "frame longer than {MAX_FRAME_LEN} bytes (delimiter included)"),
             DecodeError::Cobs => f.write_str(
                 "invalid COBS encoding (zero byte inside the frame, or a code byte \
                  pointing past its end)",
@@ -313,9 +307,7 @@ impl fmt::Display for DecodeError {
                 "CRC-32 mismatch: frame carries {received:#010x}, body hashes to {computed:#010x}"
             ),
             DecodeError::Postcard => f.write_str("frame body is not a valid postcard BusMessage"),
-            DecodeError::TrailingBytes => {
-                f.write_str("frame body has bytes left over after the BusMessage")
-            }
+            DecodeError::TrailingBytes => f.write_str("frame body has bytes left over after the BusMessage"),
         }
     }
 }
@@ -416,10 +408,8 @@ pub fn encode<'a>(msg: &BusMessage, buf: &'a mut [u8]) -> Result<&'a mut [u8], E
     let body = body.get(..body_len).ok_or(EncodeError::Postcard)?;
 
     let encoded_len = cobs_encode(body, buf).ok_or(EncodeError::BufferTooSmall)?;
-    *buf.get_mut(encoded_len)
-        .ok_or(EncodeError::BufferTooSmall)? = 0;
-    buf.get_mut(..=encoded_len)
-        .ok_or(EncodeError::BufferTooSmall)
+    *buf.get_mut(encoded_len).ok_or(EncodeError::BufferTooSmall)? = 0;
+    buf.get_mut(..=encoded_len).ok_or(EncodeError::BufferTooSmall)
 }
 
 /// Decode one frame (with or without its trailing delimiter).
@@ -444,9 +434,7 @@ pub fn decode(frame: &[u8]) -> Result<BusMessage, DecodeError> {
     let mut buf = [0u8; MAX_BODY_LEN];
     let body_len = cobs_decode(encoded, &mut buf).ok_or(DecodeError::Cobs)?;
     let body = buf.get(..body_len).ok_or(DecodeError::Cobs)?;
-    let (payload, crc_bytes) = body
-        .split_last_chunk::<CRC_LEN>()
-        .ok_or(DecodeError::TooShort)?;
+    let (payload, crc_bytes) = body.split_last_chunk::<CRC_LEN>().ok_or(DecodeError::TooShort)?;
 
     let received = u32::from_le_bytes(*crc_bytes);
     let computed = CRC32.checksum(payload);
@@ -454,8 +442,7 @@ pub fn decode(frame: &[u8]) -> Result<BusMessage, DecodeError> {
         return Err(DecodeError::Crc { received, computed });
     }
 
-    let (msg, rest) =
-        postcard::take_from_bytes::<BusMessage>(payload).map_err(|_| DecodeError::Postcard)?;
+    let (msg, rest) = postcard::take_from_bytes::<BusMessage>(payload).map_err(|_| DecodeError::Postcard)?;
     if !rest.is_empty() {
         return Err(DecodeError::TrailingBytes);
     }
@@ -573,11 +560,7 @@ impl Frames<'_, '_> {
                     return None;
                 }
                 let total = s.len + chunk.len();
-                let Some(dst) = s
-                    .buf
-                    .get_mut(s.len..total)
-                    .filter(|_| total <= MAX_CONTENT_LEN)
-                else {
+                let Some(dst) = s.buf.get_mut(s.len..total).filter(|_| total <= MAX_CONTENT_LEN) else {
                     s.len = 0;
                     s.discarding = true;
                     return Some(Err(DecodeError::TooLong));
@@ -608,11 +591,7 @@ impl Frames<'_, '_> {
             let start = s.len;
             let total = start + chunk.len();
             s.len = 0;
-            let Some(dst) = s
-                .buf
-                .get_mut(start..total)
-                .filter(|_| total <= MAX_CONTENT_LEN)
-            else {
+            let Some(dst) = s.buf.get_mut(start..total).filter(|_| total <= MAX_CONTENT_LEN) else {
                 return Some(Err(DecodeError::TooLong));
             };
             copy(dst, chunk);

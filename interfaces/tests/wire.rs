@@ -4,12 +4,11 @@ use std::collections::BTreeSet;
 
 use interfaces::rates;
 use interfaces::wire::{
-    decode, encode, DecodeError, EncodeError, FrameSplitter, CRC_LEN, FRAME_OVERHEAD,
-    MAX_FRAME_LEN, MAX_MESSAGE_LEN,
+    decode, encode, DecodeError, EncodeError, FrameSplitter, CRC_LEN, FRAME_OVERHEAD, MAX_FRAME_LEN, MAX_MESSAGE_LEN,
 };
 use interfaces::{
-    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, MotorTelemetry, NavFix, TickSync, Topic,
+    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample, Header, MotorTelemetry,
+    NavFix, TickSync, Topic,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -410,10 +409,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         assert_eq!(postcard_len, len, "{topic:?}");
         let frame_len = frame_of(msg).len();
         assert_eq!(frame_len, postcard_len + FRAME_OVERHEAD, "{topic:?}");
-        assert!(
-            frame_len <= MAX_FRAME_LEN,
-            "{topic:?}: {frame_len} > {MAX_FRAME_LEN}"
-        );
+        assert!(frame_len <= MAX_FRAME_LEN, "{topic:?}: {frame_len} > {MAX_FRAME_LEN}");
         longest = longest.max(frame_len);
     }
     assert_eq!(MAX_MESSAGE_LEN, 68);
@@ -432,11 +428,7 @@ fn encode_into_small_buffer_fails_cleanly() {
         let need = frame_of(msg).len();
         for len in 0..need {
             let mut buf = vec![0u8; len];
-            assert_eq!(
-                encode(msg, &mut buf),
-                Err(EncodeError::BufferTooSmall),
-                "len {len}"
-            );
+            assert_eq!(encode(msg, &mut buf), Err(EncodeError::BufferTooSmall), "len {len}");
         }
         let mut buf = vec![0u8; need];
         assert_eq!(encode(msg, &mut buf).unwrap().len(), need);
@@ -461,10 +453,7 @@ fn every_single_bit_flip_is_rejected() {
             let mut bad = frame.clone();
             bad[bit / 8] ^= 1 << (bit % 8);
             let result = decode(&bad);
-            assert!(
-                result.is_err(),
-                "bit {bit} of {msg:?} decoded to {result:?}"
-            );
+            assert!(result.is_err(), "bit {bit} of {msg:?} decoded to {result:?}");
             checked += 1;
         }
     }
@@ -527,13 +516,7 @@ fn random_byte_strings_never_panic_and_are_rejected() {
         match decode(&bytes) {
             Ok(_) => accepted += 1,
             Err(e) => {
-                kinds.insert(
-                    format!("{e:?}")
-                        .split([' ', '{'])
-                        .next()
-                        .unwrap()
-                        .to_owned(),
-                );
+                kinds.insert(format!("{e:?}").split([' ', '{']).next().unwrap().to_owned());
             }
         }
     }
@@ -595,10 +578,7 @@ fn decode_error_kinds() {
     long.push(0);
     assert_eq!(decode(&long), Err(DecodeError::TooLong));
     // Zero inside; code byte pointing past the end; zero code byte.
-    assert_eq!(
-        decode(&[0x03, 0x11, 0x00, 0x22, 0x00]),
-        Err(DecodeError::Cobs)
-    );
+    assert_eq!(decode(&[0x03, 0x11, 0x00, 0x22, 0x00]), Err(DecodeError::Cobs));
     assert_eq!(decode(&[0x05, 0x11, 0x22]), Err(DecodeError::Cobs));
     assert_eq!(decode(&[0x00, 0x00]), Err(DecodeError::Cobs));
     // Three empty blocks decode to two zero bytes: shorter than a CRC.
@@ -705,10 +685,7 @@ fn splitter_buffers_partial_frame_across_pushes() {
     assert_eq!(splitter.buffered_len(), 10);
     assert_eq!(splitter.push(&frame[10..20]).count(), 0);
     assert_eq!(splitter.buffered_len(), 20);
-    assert_eq!(
-        splitter.push(&frame[20..]).collect::<Vec<_>>(),
-        vec![Ok(msg)]
-    );
+    assert_eq!(splitter.push(&frame[20..]).collect::<Vec<_>>(), vec![Ok(msg)]);
     assert_eq!(splitter.buffered_len(), 0);
     // reset drops a partial frame.
     assert_eq!(splitter.push(&frame[..10]).count(), 0);
@@ -736,12 +713,7 @@ fn splitter_skips_extra_delimiters() {
 #[test]
 fn splitter_reports_overlong_run_once_and_resyncs() {
     let (msgs, frames) = stream_of(5);
-    for run in [
-        MAX_FRAME_LEN,
-        MAX_FRAME_LEN + 1,
-        3 * MAX_FRAME_LEN + 17,
-        5000,
-    ] {
+    for run in [MAX_FRAME_LEN, MAX_FRAME_LEN + 1, 3 * MAX_FRAME_LEN + 17, 5000] {
         // frames, overlong garbage run, delimiter, frames again
         let mut stream = frames.clone();
         stream.extend(std::iter::repeat_n(0x55u8, run));
@@ -751,11 +723,7 @@ fn splitter_reports_overlong_run_once_and_resyncs() {
         expected.push(Err(DecodeError::TooLong));
         expected.extend(msgs.iter().copied().map(Ok));
         for chunk in (1..=64).chain([run, stream.len()]) {
-            assert_eq!(
-                split_all(&stream, chunk),
-                expected,
-                "run {run}, chunk {chunk}"
-            );
+            assert_eq!(split_all(&stream, chunk), expected, "run {run}, chunk {chunk}");
         }
     }
 }
@@ -816,13 +784,7 @@ fn splitter_on_random_stream_never_panics() {
         let len = rng.below(200);
         // Few zeros, so long runs (and overflows) happen.
         let piece: Vec<u8> = (0..len)
-            .map(|_| {
-                if rng.below(150) == 0 {
-                    0
-                } else {
-                    rng.byte().max(1)
-                }
-            })
+            .map(|_| if rng.below(150) == 0 { 0 } else { rng.byte().max(1) })
             .collect();
         let mut it = splitter.push(&piece);
         while let Some(f) = it.next_frame() {

@@ -10,11 +10,31 @@ fn main() {
         k += 1;
         if k % ((500.0 / dt) as u64) == 0 {
             let t = plant.truth();
-            println!("t={:.0} h={:.0} alpha={:.3} th_p={:.3} th_b={:.3} V={:.3} vz={:.3}", t.time_s, t.altitude_m, t.alpha_deg, t.euler_canopy_deg[1], t.euler_payload_deg[1], t.airspeed_mps, t.velocity_ned_mps[2]);
+            println!(
+                "t={:.0} h={:.0} alpha={:.3} th_p={:.3} th_b={:.3} V={:.3} vz={:.3}",
+                t.time_s,
+                t.altitude_m,
+                t.alpha_deg,
+                t.euler_canopy_deg[1],
+                t.euler_payload_deg[1],
+                t.airspeed_mps,
+                t.velocity_ned_mps[2]
+            );
         }
-        if done { break; }
+        if done {
+            break;
+        }
     }
     let td = plant.touchdown().unwrap();
     let v = td.state.velocity_ned_mps;
-    println!("T={:.3} min range={:.3} km vz={:.4} vh={:.4} east={:e} alpha={:.3} wall={:?}", td.time_s/60.0, td.state.position_ned_m.xy().norm()/1000.0, v.z, v.xy().norm(), td.state.position_ned_m.y, td.diagnostics.alpha_rad.to_degrees(), t0.elapsed());
+    println!(
+        "T={:.3} min range={:.3} km vz={:.4} vh={:.4} east={:e} alpha={:.3} wall={:?}",
+        td.time_s / 60.0,
+        td.state.position_ned_m.xy().norm() / 1000.0,
+        v.z,
+        v.xy().norm(),
+        td.state.position_ned_m.y,
+        td.diagnostics.alpha_rad.to_degrees(),
+        t0.elapsed()
+    );
 }

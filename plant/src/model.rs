@@ -393,10 +393,7 @@ impl Model {
         );
         let apparent_inertia_per_rho = Vector3::new(
             0.055 * ar / (1.0 + ar) * c * c * b.powi(3),
-            0.0308 * ar / (1.0 + ar)
-                * (1.0 + core::f64::consts::PI / 6.0 * (1.0 + ar) * ar * a2 * t2)
-                * c.powi(4)
-                * b,
+            0.0308 * ar / (1.0 + ar) * (1.0 + core::f64::consts::PI / 6.0 * (1.0 + ar) * ar * a2 * t2) * c.powi(4) * b,
             0.0555 * (1.0 + 8.0 * a2) * t * t * b.powi(3),
         );
 
@@ -448,11 +445,7 @@ impl Model {
     }
 
     /// State derivative (eq. 9.48, 9.53–9.57) and diagnostics.
-    pub fn derivatives(
-        &self,
-        x: &State,
-        u: &EvalInputs,
-    ) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), ModelError> {
+    pub fn derivatives(&self, x: &State, u: &EvalInputs) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), ModelError> {
         let p = &self.params;
         let geo = &p.geometry;
         let aero = &p.aero;
@@ -485,7 +478,11 @@ impl Model {
 
         // Angles, eq. 9.46–9.47.
         let alpha = v_p.z.atan2(v_p.x);
-        let beta = if speed_p > 0.0 { (v_p.y / speed_p).clamp(-1.0, 1.0).asin() } else { 0.0 };
+        let beta = if speed_p > 0.0 {
+            (v_p.y / speed_p).clamp(-1.0, 1.0).asin()
+        } else {
+            0.0
+        };
 
         // Canopy aerodynamics, eq. 9.31, 9.33, 9.38–9.45.
         let q_s = 0.5 * rho * speed_p * speed_p * geo.canopy_area_m2;
@@ -503,10 +500,8 @@ impl Model {
                 + hb * aero.cl_roll_r * w_p.z
                 + aero.cl_roll_delta_a * u.delta_a_m;
             let c_pitch = aero.cm0 + aero.cm_alpha * alpha + hc * aero.cm_q * w_p.y;
-            let c_yaw = aero.cn_beta * beta
-                + hb * aero.cn_p * w_p.x
-                + hb * aero.cn_r * w_p.z
-                + aero.cn_delta_a * u.delta_a_m;
+            let c_yaw =
+                aero.cn_beta * beta + hb * aero.cn_p * w_p.x + hb * aero.cn_r * w_p.z + aero.cn_delta_a * u.delta_a_m;
             (
                 Vector3::new(cx, cy, cz) * q_s,
                 Vector3::new(b * c_roll, c * c_pitch + self.x_pa_m * cz, b * c_yaw) * q_s,
@@ -533,8 +528,7 @@ impl Model {
 
         // Right-hand sides, eq. 9.49–9.52 (readings 2, 6, 7).
         let b1 = f_ab + f_gb + f_bb - m_b * (om_b * (om_b * self.r_cb_m));
-        let b2 = f_ap + f_gp + f_bp - mass_p * (om_p * (om_p * self.r_cp_m)) + m_f * (om_p * v_p)
-            - om_p * (m_f * v_p)
+        let b2 = f_ap + f_gp + f_bp - mass_p * (om_p * (om_p * self.r_cp_m)) + m_f * (om_p * v_p) - om_p * (m_f * v_p)
             + m_f * (t_p * u.wind_rate_ned_mps2);
         let b3 = -om_b * (inertia_b * w_b);
         let b4 = m_ap - om_p * (inertia_p * w_p);
@@ -561,8 +555,10 @@ impl Model {
         dx[3] = v.x / r_pos;
         dx[4] = v.y / (r_pos * x.latitude_rad.cos());
         dx.fixed_rows_mut::<3>(5).copy_from(&dv_c);
-        dx.fixed_rows_mut::<3>(8).copy_from(&euler_rates(&x.euler_canopy_rad, &w_p));
-        dx.fixed_rows_mut::<3>(11).copy_from(&euler_rates(&x.euler_payload_rad, &w_b));
+        dx.fixed_rows_mut::<3>(8)
+            .copy_from(&euler_rates(&x.euler_canopy_rad, &w_p));
+        dx.fixed_rows_mut::<3>(11)
+            .copy_from(&euler_rates(&x.euler_payload_rad, &w_b));
         dx.fixed_rows_mut::<3>(14).copy_from(&dw_p);
         dx.fixed_rows_mut::<3>(17).copy_from(&dw_b);
 
@@ -636,7 +632,10 @@ mod tests {
             let dense = solve_dense(&a, &rhs).unwrap();
             for (i, v) in blocks.iter().enumerate() {
                 let d = dense.fixed_rows::<3>(3 * i).into_owned();
-                assert!((v - d).norm() <= 1e-10 * (1.0 + d.norm()), "block {i}, case {k}: {v} vs {d}");
+                assert!(
+                    (v - d).norm() <= 1e-10 * (1.0 + d.norm()),
+                    "block {i}, case {k}: {v} vs {d}"
+                );
             }
         }
     }

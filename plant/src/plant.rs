@@ -159,7 +159,11 @@ impl Plant {
         params.validate()?;
         initial.validate()?;
         if !(dt_s > 0.0 && dt_s <= 0.1) {
-            return Err(PlantError::Param(ParamError { key: "plant step", expected: "(0, 0.1] s", value: dt_s }));
+            return Err(PlantError::Param(ParamError {
+                key: "plant step",
+                expected: "(0, 0.1] s",
+                value: dt_s,
+            }));
         }
         let model = Model::new(params);
         let d2r = |v: [f64; 3]| Vector3::new(v[0].to_radians(), v[1].to_radians(), v[2].to_radians());
@@ -239,7 +243,10 @@ impl Plant {
     pub fn apply_command(&mut self, cmd: &interfaces::ActuatorCommand) {
         let ok = cmd.valid && cmd.delta_a_m.is_finite() && cmd.delta_s_m.is_finite();
         self.held = if ok {
-            HeldInputs { delta_a_m: f64::from(cmd.delta_a_m), delta_s_m: f64::from(cmd.delta_s_m) }
+            HeldInputs {
+                delta_a_m: f64::from(cmd.delta_a_m),
+                delta_s_m: f64::from(cmd.delta_s_m),
+            }
         } else {
             HeldInputs::default()
         };
@@ -273,7 +280,9 @@ impl Plant {
             wind_ned_mps: wind,
             wind_rate_ned_mps2: wind_rate,
         };
-        self.model.derivatives(x, &inputs).map_err(|error| PlantError::Model { time_s: t, error })
+        self.model
+            .derivatives(x, &inputs)
+            .map_err(|error| PlantError::Model { time_s: t, error })
     }
 
     fn rk4(&self, t: f64, x0: &State, h: f64) -> Result<State, PlantError> {
@@ -304,7 +313,11 @@ impl Plant {
         if x1.altitude_m() <= 0.0 && x0.altitude_m() > 0.0 {
             let (tau, x_td) = self.touchdown_within(t0, &x0, &x1, h)?;
             let (_, diag) = self.eval(t0 + tau, &x_td)?;
-            self.touchdown = Some(Touchdown { time_s: t0 + tau, state: x_td, diagnostics: diag });
+            self.touchdown = Some(Touchdown {
+                time_s: t0 + tau,
+                state: x_td,
+                diagnostics: diag,
+            });
             self.state = x_td;
             self.time_s = t0 + tau;
             self.last_diag = diag;

@@ -52,7 +52,10 @@ impl Gyro {
     #[must_use]
     pub fn new(params: &SensorParams, rng: ChaCha8Rng) -> Self {
         let b0 = (params.gyro_initial_bias_dph / 3600.0).to_radians();
-        Self { bias_radps: Vector3::new(b0, b0, b0), rng }
+        Self {
+            bias_radps: Vector3::new(b0, b0, b0),
+            rng,
+        }
     }
 
     /// [rad/s] current bias.
@@ -121,9 +124,16 @@ impl Sensors {
 
         if due(GYRO_RATE_HZ) {
             let omega = s.omega_payload_body_radps;
-            let m = if perfect { omega } else { self.gyro.measure(p, omega, 1.0 / f64::from(GYRO_RATE_HZ)) };
+            let m = if perfect {
+                omega
+            } else {
+                self.gyro.measure(p, omega, 1.0 / f64::from(GYRO_RATE_HZ))
+            };
             out.push(BusMessage::Gyro(GyroSample {
-                header: Header { seq: self.seq.gyro, time_us },
+                header: Header {
+                    seq: self.seq.gyro,
+                    time_us,
+                },
                 omega_payload_body_radps: to_f32(m),
                 valid: true,
             }));
@@ -131,7 +141,11 @@ impl Sensors {
         }
 
         if due(ATTITUDE_RATE_HZ) {
-            let (sa, sr) = if perfect { (0.0, 0.0) } else { (p.attitude_sigma_deg.to_radians(), p.rate_sigma_dps.to_radians()) };
+            let (sa, sr) = if perfect {
+                (0.0, 0.0)
+            } else {
+                (p.attitude_sigma_deg.to_radians(), p.rate_sigma_dps.to_radians())
+            };
             let rng = &mut self.attitude_rng;
             let wrap = |e: Vector3<f64>| Vector3::new(wrap_pi(e.x), e.y, wrap_pi(e.z));
             let ec = wrap(noisy3(rng, s.euler_canopy_rad, sa));
@@ -139,7 +153,10 @@ impl Sensors {
             let eb = wrap(noisy3(rng, s.euler_payload_rad, sa));
             let wb = noisy3(rng, s.omega_payload_body_radps, sr);
             out.push(BusMessage::Attitude(AttitudeSample {
-                header: Header { seq: self.seq.attitude, time_us },
+                header: Header {
+                    seq: self.seq.attitude,
+                    time_us,
+                },
                 euler_canopy_rad: to_f32(ec),
                 omega_canopy_body_radps: to_f32(wc),
                 euler_payload_rad: to_f32(eb),
@@ -150,7 +167,11 @@ impl Sensors {
         }
 
         if due(NAV_FIX_RATE_HZ) {
-            let (sp, sv) = if perfect { (0.0, 0.0) } else { (p.nav_position_sigma_m, p.nav_velocity_sigma_mps) };
+            let (sp, sv) = if perfect {
+                (0.0, 0.0)
+            } else {
+                (p.nav_position_sigma_m, p.nav_velocity_sigma_mps)
+            };
             let rng = &mut self.nav_rng;
             let pos = noisy3(rng, s.position_ned_m, sp);
             let vel = noisy3(rng, s.velocity_ned_mps, sv);
@@ -160,7 +181,10 @@ impl Sensors {
             let lat = s.latitude_rad + dn.x / r;
             let lon = s.longitude_rad + dn.y / (r * s.latitude_rad.cos());
             out.push(BusMessage::NavFix(NavFix {
-                header: Header { seq: self.seq.nav, time_us },
+                header: Header {
+                    seq: self.seq.nav,
+                    time_us,
+                },
                 position_ned_m: to_f32(pos),
                 velocity_ned_mps: to_f32(vel),
                 latitude_rad: lat,
@@ -175,13 +199,24 @@ impl Sensors {
         if due(AIR_DATA_RATE_HZ) {
             let v = d.air_velocity_canopy_ned_mps;
             let speed = v.norm();
-            let gamma = if speed > 0.0 { (-v.z / speed).clamp(-1.0, 1.0).asin() } else { 0.0 };
+            let gamma = if speed > 0.0 {
+                (-v.z / speed).clamp(-1.0, 1.0).asin()
+            } else {
+                0.0
+            };
             let chi = v.y.atan2(v.x);
-            let (sv, sa) = if perfect { (0.0, 0.0) } else { (p.airspeed_sigma_mps, p.air_angle_sigma_deg.to_radians()) };
+            let (sv, sa) = if perfect {
+                (0.0, 0.0)
+            } else {
+                (p.airspeed_sigma_mps, p.air_angle_sigma_deg.to_radians())
+            };
             let rng = &mut self.air_rng;
             let mut n = || normal(rng);
             let sample = AirData {
-                header: Header { seq: self.seq.air, time_us },
+                header: Header {
+                    seq: self.seq.air,
+                    time_us,
+                },
                 airspeed_mps: (speed + sv * n()) as f32,
                 flight_path_angle_rad: (gamma + sa * n()) as f32,
                 heading_angle_rad: wrap_pi(chi + sa * n()) as f32,

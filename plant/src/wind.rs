@@ -71,7 +71,11 @@ pub fn gust_parameters(p: &GustWind, h_m: f64) -> (f64, f64, f64) {
     let bands = &p.bands;
     let first = &bands[0];
     if h_m >= first.reference_height_m || bands.len() == 1 {
-        return (first.sigma_mps, first.horizontal_correlation_time_s, first.vertical_correlation_time_s);
+        return (
+            first.sigma_mps,
+            first.horizontal_correlation_time_s,
+            first.vertical_correlation_time_s,
+        );
     }
     for pair in bands.windows(2) {
         let (hi, lo) = (&pair[0], &pair[1]);
@@ -86,7 +90,11 @@ pub fn gust_parameters(p: &GustWind, h_m: f64) -> (f64, f64, f64) {
         }
     }
     let last = &bands[bands.len() - 1];
-    (last.sigma_mps, last.horizontal_correlation_time_s, last.vertical_correlation_time_s)
+    (
+        last.sigma_mps,
+        last.horizontal_correlation_time_s,
+        last.vertical_correlation_time_s,
+    )
 }
 
 /// Three-axis first-order Markov gust process on a fixed time grid, linearly interpolated
@@ -109,10 +117,20 @@ pub struct GustProcess {
 impl GustProcess {
     /// Start the process at t = 0 with a draw from its stationary distribution at `h0_m`.
     pub fn new(params: &GustWind, mut rng: ChaCha8Rng, h0_m: f64) -> Self {
-        let (sigma, _, _) = if params.enabled { gust_parameters(params, h0_m) } else { (0.0, 1.0, 1.0) };
+        let (sigma, _, _) = if params.enabled {
+            gust_parameters(params, h0_m)
+        } else {
+            (0.0, 1.0, 1.0)
+        };
         let mut draw = || -> f64 { rng.sample::<f64, _>(StandardNormal) };
         let prev = Vector3::new(draw(), draw(), draw()) * sigma;
-        let mut g = Self { params: params.clone(), rng, t_prev_s: 0.0, prev, next: prev };
+        let mut g = Self {
+            params: params.clone(),
+            rng,
+            t_prev_s: 0.0,
+            prev,
+            next: prev,
+        };
         g.next = g.advance_knot(prev, h0_m);
         g
     }
@@ -219,7 +237,10 @@ mod tests {
             let rho = lag[i] / s2[i];
             let t_corr = if i < 2 { 20.0 } else { 10.0 };
             let expected = (-p.update_step_s / t_corr).exp();
-            assert!((rho - expected).abs() < 2e-3, "axis {i}: lag-1 correlation {rho} vs {expected}");
+            assert!(
+                (rho - expected).abs() < 2e-3,
+                "axis {i}: lag-1 correlation {rho} vs {expected}"
+            );
         }
     }
 }

@@ -25,7 +25,9 @@ fn plant_benches(c: &mut Criterion) {
     let inputs = EvalInputs::default();
     let mut g = c.benchmark_group("plant");
     g.throughput(Throughput::Elements(1));
-    g.bench_function("derivative_evaluation", |b| b.iter(|| model.derivatives(black_box(&state), black_box(&inputs)).unwrap()));
+    g.bench_function("derivative_evaluation", |b| {
+        b.iter(|| model.derivatives(black_box(&state), black_box(&inputs)).unwrap())
+    });
     g.bench_function("rk4_step", |b| {
         let mut p = plant.clone();
         b.iter(|| p.step().unwrap());
@@ -40,8 +42,32 @@ fn sil_benches(c: &mut Criterion) {
     let path = dir.path().join("bench.mcap");
     let mut g = c.benchmark_group("sil_600s_ballistic");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
-    g.bench_function("no_log", |b| b.iter(|| run(&sc, &RunOptions { seed: 0, out: None, progress: false }).unwrap()));
-    g.bench_function("mcap", |b| b.iter(|| run(&sc, &RunOptions { seed: 0, out: Some(path.clone()), progress: false }).unwrap()));
+    g.bench_function("no_log", |b| {
+        b.iter(|| {
+            run(
+                &sc,
+                &RunOptions {
+                    seed: 0,
+                    out: None,
+                    progress: false,
+                },
+            )
+            .unwrap()
+        })
+    });
+    g.bench_function("mcap", |b| {
+        b.iter(|| {
+            run(
+                &sc,
+                &RunOptions {
+                    seed: 0,
+                    out: Some(path.clone()),
+                    progress: false,
+                },
+            )
+            .unwrap()
+        })
+    });
     g.finish();
 }
 

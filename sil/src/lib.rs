@@ -3,7 +3,7 @@
 #![warn(missing_docs)]
 
 pub mod log;
-pub mod scenario;
 pub mod run;
+pub mod scenario;
 pub mod summary;
 pub mod validate;

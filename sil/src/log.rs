@@ -321,9 +321,7 @@ impl LogWriter {
             .compression_level(1)
             // Single-threaded zstd: the output must not depend on the machine.
             .compression_threads(0);
-        let mut writer = options
-            .create(BufWriter::new(file))
-            .map_err(wr("writing the header"))?;
+        let mut writer = options.create(BufWriter::new(file)).map_err(wr("writing the header"))?;
         writer
             .write_metadata(&Metadata {
                 name: METADATA_NAME.to_owned(),
@@ -331,10 +329,7 @@ impl LogWriter {
             })
             .map_err(wr("writing the run metadata"))?;
         let mut channel_meta = BTreeMap::new();
-        channel_meta.insert(
-            "schema_version".to_owned(),
-            interfaces::SCHEMA_VERSION.to_string(),
-        );
+        channel_meta.insert("schema_version".to_owned(), interfaces::SCHEMA_VERSION.to_string());
         let mut topic_channels = [0u16; Topic::ALL.len()];
         for (slot, topic) in topic_channels.iter_mut().zip(Topic::ALL) {
             let schema_text = format!(
@@ -346,11 +341,7 @@ impl LogWriter {
                 v = interfaces::SCHEMA_VERSION
             );
             let schema = writer
-                .add_schema(
-                    topic.type_name(),
-                    FRAME_SCHEMA_ENCODING,
-                    schema_text.as_bytes(),
-                )
+                .add_schema(topic.type_name(), FRAME_SCHEMA_ENCODING, schema_text.as_bytes())
                 .map_err(wr("adding a schema"))?;
             *slot = writer
                 .add_channel(schema, topic.name(), FRAME_ENCODING, &channel_meta)
@@ -376,19 +367,11 @@ impl LogWriter {
         &self.path
     }
 
-    fn write(
-        &mut self,
-        channel_id: u16,
-        time_us: u64,
-        seq: u32,
-        data: &[u8],
-    ) -> Result<(), LogError> {
-        let time_ns = time_us
-            .checked_mul(1000)
-            .ok_or_else(|| LogError::TimeOverflow {
-                path: self.path.clone(),
-                time_us,
-            })?;
+    fn write(&mut self, channel_id: u16, time_us: u64, seq: u32, data: &[u8]) -> Result<(), LogError> {
+        let time_ns = time_us.checked_mul(1000).ok_or_else(|| LogError::TimeOverflow {
+            path: self.path.clone(),
+            time_us,
+        })?;
         let header = MessageHeader {
             channel_id,
             sequence: seq,
@@ -405,27 +388,13 @@ impl LogWriter {
     }
 
     /// Record one wire frame (stored as given) on `topic` at `time_us` with sequence `seq`.
-    pub fn write_frame(
-        &mut self,
-        topic: Topic,
-        time_us: u64,
-        seq: u32,
-        frame: &[u8],
-    ) -> Result<(), LogError> {
-        let index = Topic::ALL
-            .iter()
-            .position(|t| *t == topic)
-            .unwrap_or_default();
+    pub fn write_frame(&mut self, topic: Topic, time_us: u64, seq: u32, frame: &[u8]) -> Result<(), LogError> {
+        let index = Topic::ALL.iter().position(|t| *t == topic).unwrap_or_default();
         self.write(self.topic_channels[index], time_us, seq, frame)
     }
 
     /// Record one plant truth record, as JSON, on [`TRUTH_TOPIC`].
-    pub fn write_truth<T: Serialize + ?Sized>(
-        &mut self,
-        time_us: u64,
-        seq: u32,
-        truth: &T,
-    ) -> Result<(), LogError> {
+    pub fn write_truth<T: Serialize + ?Sized>(&mut self, time_us: u64, seq: u32, truth: &T) -> Result<(), LogError> {
         let json = serde_json::to_vec(truth).map_err(|source| LogError::Truth {
             path: self.path.clone(),
             source,
@@ -444,18 +413,12 @@ impl LogWriter {
     }
 
     /// Write the run summary as the `summary` metadata record (call once, at the end).
-    pub fn write_summary<K, V>(
-        &mut self,
-        entries: impl IntoIterator<Item = (K, V)>,
-    ) -> Result<(), LogError>
+    pub fn write_summary<K, V>(&mut self, entries: impl IntoIterator<Item = (K, V)>) -> Result<(), LogError>
     where
         K: Into<String>,
         V: Into<String>,
     {
-        let metadata = entries
-            .into_iter()
-            .map(|(k, v)| (k.into(), v.into()))
-            .collect();
+        let metadata = entries.into_iter().map(|(k, v)| (k.into(), v.into())).collect();
         self.writer
             .write_metadata(&Metadata {
                 name: SUMMARY_NAME.to_owned(),
@@ -480,11 +443,7 @@ impl LogWriter {
         })?;
         let io = |action: &'static str| {
             let path = path.clone();
-            move |source| LogError::Io {
-                path,
-                action,
-                source,
-            }
+            move |source| LogError::Io { path, action, source }
         };
         let mut file = self
             .writer
@@ -540,8 +499,7 @@ fn canonicalize_summary(file: &mut File) -> std::io::Result<()> {
             return Err(bad("truncated record"));
         }
         let opcode = buf[pos];
-        let body_len =
-            usize::try_from(le64(&buf[pos + 1..pos + 9])).map_err(|_| bad("record too long"))?;
+        let body_len = usize::try_from(le64(&buf[pos + 1..pos + 9])).map_err(|_| bad("record too long"))?;
         let end = pos
             .checked_add(9 + body_len)
             .filter(|e| *e <= summary_len)
@@ -565,19 +523,12 @@ fn canonicalize_summary(file: &mut File) -> std::io::Result<()> {
         }
         start = end;
     }
-    let mut out: Vec<u8> = records
-        .iter()
-        .flat_map(|(_, r)| r.iter().copied())
-        .collect();
+    let mut out: Vec<u8> = records.iter().flat_map(|(_, r)| r.iter().copied()).collect();
     out.extend_from_slice(&buf[summary_len..]);
     if out == buf {
         return Ok(());
     }
-    let crc = if stored_crc == 0 {
-        0
-    } else {
-        crc32fast::hash(&out)
-    };
+    let crc = if stored_crc == 0 { 0 } else { crc32fast::hash(&out) };
     out.extend_from_slice(&crc.to_le_bytes());
     file.seek(SeekFrom::Start(summary_start))?;
     file.write_all(&out)?;
@@ -618,9 +569,7 @@ pub fn read_log(path: &Path) -> Result<LogContents, LogError> {
         source,
     })?;
     if bytes.is_empty() {
-        return Err(LogError::Empty {
-            path: path.to_owned(),
-        });
+        return Err(LogError::Empty { path: path.to_owned() });
     }
     if !bytes.starts_with(mcap::MAGIC) {
         let reason = if bytes.len() < mcap::MAGIC.len() && mcap::MAGIC.starts_with(&bytes) {
@@ -645,17 +594,12 @@ pub fn read_log(path: &Path) -> Result<LogContents, LogError> {
 /// Indexed read; `None` when the file has no usable summary or anything fails.
 fn read_indexed(bytes: &[u8]) -> Option<LogContents> {
     let summary = mcap::Summary::read(bytes).ok()??;
-    if summary.chunk_indexes.is_empty()
-        && summary.stats.as_ref().is_none_or(|s| s.message_count > 0)
-    {
+    if summary.chunk_indexes.is_empty() && summary.stats.as_ref().is_none_or(|s| s.message_count > 0) {
         return None;
     }
     // mcap slices the file with these offsets unchecked: a damaged index must not panic.
     let within = |offset: u64, length: u64, header: u64| {
-        length >= header
-            && offset
-                .checked_add(length)
-                .is_some_and(|end| end <= bytes.len() as u64)
+        length >= header && offset.checked_add(length).is_some_and(|end| end <= bytes.len() as u64)
     };
     let mut contents = LogContents::default();
     for index in &summary.metadata_indexes {
@@ -699,11 +643,8 @@ fn read_indexed(bytes: &[u8]) -> Option<LogContents> {
 
 /// Linear read from the start, keeping whatever precedes the first error.
 fn read_linear(bytes: &[u8]) -> Result<LogContents, String> {
-    let records = mcap::read::ChunkFlattener::new_with_options(
-        bytes,
-        mcap::read::Options::IgnoreEndMagic.into(),
-    )
-    .map_err(|e| e.to_string())?;
+    let records = mcap::read::ChunkFlattener::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
+        .map_err(|e| e.to_string())?;
     let mut contents = LogContents::default();
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
     let mut keyed: Vec<(u16, LoggedMessage)> = Vec::new();
@@ -748,8 +689,7 @@ fn read_linear(bytes: &[u8]) -> Result<LogContents, String> {
     if !saw_header {
         return Err("the file ends before the MCAP header record".to_owned());
     }
-    contents.truncated =
-        !(complete && bytes.len() >= 2 * mcap::MAGIC.len() && bytes.ends_with(mcap::MAGIC));
+    contents.truncated = !(complete && bytes.len() >= 2 * mcap::MAGIC.len() && bytes.ends_with(mcap::MAGIC));
     contents.messages = sort_messages(keyed);
     Ok(contents)
 }

@@ -56,7 +56,8 @@ enum Command {
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -72,17 +73,37 @@ fn main() -> ExitCode {
 
 fn execute(command: Command) -> Result<ExitCode, String> {
     match command {
-        Command::Run { scenario: name, seed, out, summary, quiet } => {
+        Command::Run {
+            scenario: name,
+            seed,
+            out,
+            summary,
+            quiet,
+        } => {
             let sc = scenario::load(&name).map_err(|e| e.to_string())?;
-            if let Some(dir) = out.as_ref().and_then(|p| p.parent()).filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the directory {} for --out: {e}", dir.display()))?;
+            if let Some(dir) = out
+                .as_ref()
+                .and_then(|p| p.parent())
+                .filter(|d| !d.as_os_str().is_empty())
+            {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create the directory {} for --out: {e}", dir.display()))?;
             }
             tracing::info!(scenario = %sc.scenario.meta.name, seed, "run");
-            let result = run(&sc, &RunOptions { seed, out: out.clone(), progress: !quiet }).map_err(|e| e.to_string())?;
+            let result = run(
+                &sc,
+                &RunOptions {
+                    seed,
+                    out: out.clone(),
+                    progress: !quiet,
+                },
+            )
+            .map_err(|e| e.to_string())?;
             let json = serde_json::to_string_pretty(&result.summary).map_err(|e| e.to_string())?;
             println!("{json}");
             if let Some(path) = summary {
-                std::fs::write(&path, format!("{json}\n")).map_err(|e| format!("cannot write the summary to {}: {e}", path.display()))?;
+                std::fs::write(&path, format!("{json}\n"))
+                    .map_err(|e| format!("cannot write the summary to {}: {e}", path.display()))?;
             }
             if let Some(path) = out {
                 eprintln!("log written to {}", path.display());
@@ -102,14 +123,22 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             } else {
                 print!("{}", validate::format_table(&checks));
             }
-            Ok(if checks.iter().all(|c| c.pass) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            Ok(if checks.iter().all(|c| c.pass) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Command::Inspect { log } => {
             let contents = sil::log::read_log(&log).map_err(|e| e.to_string())?;
             for (name, map) in &contents.metadata {
                 println!("metadata {name}:");
                 for (k, v) in map {
-                    let v = if v.contains('\n') { format!("<{} lines>", v.lines().count()) } else { v.clone() };
+                    let v = if v.contains('\n') {
+                        format!("<{} lines>", v.lines().count())
+                    } else {
+                        v.clone()
+                    };
                     println!("  {k} = {v}");
                 }
             }
@@ -122,7 +151,11 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             }
             println!("channels:");
             for (topic, (n, t0, t1)) in counts {
-                println!("  {topic:<18} {n:>8} messages  t = {:.2} … {:.2} s", t0 as f64 * 1e-9, t1 as f64 * 1e-9);
+                println!(
+                    "  {topic:<18} {n:>8} messages  t = {:.2} … {:.2} s",
+                    t0 as f64 * 1e-9,
+                    t1 as f64 * 1e-9
+                );
             }
             if contents.truncated {
                 println!("note: the log is truncated (no summary section); the messages above are what was recorded");

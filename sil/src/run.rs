@@ -140,7 +140,9 @@ impl Recorder {
         if self.tx.is_some() {
             let start = self.batch.bytes.len();
             self.batch.bytes.extend_from_slice(frame);
-            self.batch.frames.push((topic, header.time_us, header.seq, start, frame.len()));
+            self.batch
+                .frames
+                .push((topic, header.time_us, header.seq, start, frame.len()));
         }
     }
 
@@ -266,7 +268,11 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         ),
         None => None,
     };
-    let recorder = Recorder { tx: recorder_handle.as_ref().map(|_| record_tx), batch: Batch::default(), bar: bar.clone() };
+    let recorder = Recorder {
+        tx: recorder_handle.as_ref().map(|_| record_tx),
+        batch: Batch::default(),
+        bar: bar.clone(),
+    };
 
     let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
     let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
@@ -277,7 +283,17 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         .map_err(|_| RunError::Thread("fsw"))?;
     let plant_handle = thread::Builder::new()
         .name("plant".into())
-        .spawn(move || plant_thread(plant, sensors, max_ticks, stop_at_touchdown, recorder, &to_fsw_tx, &from_fsw_rx))
+        .spawn(move || {
+            plant_thread(
+                plant,
+                sensors,
+                max_ticks,
+                stop_at_touchdown,
+                recorder,
+                &to_fsw_tx,
+                &from_fsw_rx,
+            )
+        })
         .map_err(|_| RunError::Thread("plant"))?;
 
     let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
@@ -294,7 +310,12 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
 
     let p = end.summary_parts;
     match &p.touchdown {
-        Some(td) => tracing::info!(time_s = td.time_s, north_m = td.state.position_ned_m.x, east_m = td.state.position_ned_m.y, "touchdown"),
+        Some(td) => tracing::info!(
+            time_s = td.time_s,
+            north_m = td.state.position_ned_m.x,
+            east_m = td.state.position_ned_m.y,
+            "touchdown"
+        ),
         None => tracing::warn!(sim_time_s = p.sim_time_s, "no touchdown before the time limit"),
     }
     if p.fsw_rejected > 0 {
@@ -331,15 +352,22 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         w.write_summary(summary.log_entries())?;
         w.finish()?;
     }
-    let summary = Summary { wall_time_s: wall.elapsed().as_secs_f64(), ..summary };
-    Ok(RunOutput { summary, final_truth: end.final_truth })
+    let summary = Summary {
+        wall_time_s: wall.elapsed().as_secs_f64(),
+        ..summary
+    };
+    Ok(RunOutput {
+        summary,
+        final_truth: end.final_truth,
+    })
 }
 
 fn progress_bar(enabled: bool, max_time_s: f64, name: &str) -> Option<indicatif::ProgressBar> {
     if !enabled {
         return None;
     }
-    let bar = indicatif::ProgressBar::with_draw_target(Some(max_time_s as u64), indicatif::ProgressDrawTarget::stderr());
+    let bar =
+        indicatif::ProgressBar::with_draw_target(Some(max_time_s as u64), indicatif::ProgressDrawTarget::stderr());
     if bar.is_hidden() {
         return None;
     }
@@ -376,7 +404,13 @@ fn plant_thread(
         // 1. Sensors due at t_k, then the tick boundary.
         msgs.clear();
         sensors.sample(tick, time_us, &plant, &mut msgs);
-        msgs.push(BusMessage::Tick(TickSync { header: Header { seq: tick as u32, time_us }, tick }));
+        msgs.push(BusMessage::Tick(TickSync {
+            header: Header {
+                seq: tick as u32,
+                time_us,
+            },
+            tick,
+        }));
         let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
         for m in &msgs {
             let start = bytes.len();

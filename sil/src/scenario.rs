@@ -153,11 +153,7 @@ impl fmt::Display for Violation {
         } else {
             "is invalid"
         };
-        write!(
-            f,
-            "{} = {} {what}: expected {}",
-            self.key, self.value, self.expected
-        )
+        write!(f, "{} = {} {what}: expected {}", self.key, self.value, self.expected)
     }
 }
 
@@ -475,13 +471,7 @@ fn line_column(source: &str, offset: usize) -> (usize, usize) {
 
 /// Dotted path of the innermost key whose key or value contains `offset`.
 fn key_path_at(doc: &DeTable<'_>, offset: usize) -> Option<String> {
-    fn walk(
-        table: &DeTable<'_>,
-        offset: usize,
-        prefix: &str,
-        best: &mut Option<(usize, String)>,
-        depth: usize,
-    ) {
+    fn walk(table: &DeTable<'_>, offset: usize, prefix: &str, best: &mut Option<(usize, String)>, depth: usize) {
         for (k, v) in table.iter() {
             let path = if prefix.is_empty() {
                 k.get_ref().to_string()
@@ -499,8 +489,7 @@ fn key_path_at(doc: &DeTable<'_>, offset: usize) -> Option<String> {
         best: &mut Option<(usize, String)>,
         depth: usize,
     ) {
-        if (key_hit || v.span().contains(&offset)) && best.as_ref().is_none_or(|(d, _)| depth >= *d)
-        {
+        if (key_hit || v.span().contains(&offset)) && best.as_ref().is_none_or(|(d, _)| depth >= *d) {
             *best = Some((depth, path.to_owned()));
         }
         match v.get_ref() {
@@ -529,19 +518,11 @@ enum Located {
 /// Find `key` (dotted, segments may contain `*`, a trailing `[...]` hint is ignored) in the
 /// document; among several matches prefer one whose value equals `value`.
 fn locate(doc: &DeTable<'_>, key: &str, value: Option<f64>) -> Located {
-    let segments: Vec<&str> = key
-        .split('.')
-        .map(|s| s.split('[').next().unwrap_or(s))
-        .collect();
+    let segments: Vec<&str> = key.split('.').map(|s| s.split('[').next().unwrap_or(s)).collect();
     let mut found: Vec<(String, Range<usize>, bool)> = Vec::new();
     collect_table(doc, &segments, "", value, &mut found);
     found.sort_by_key(|(_, span, _)| span.start);
-    if let Some((path, span, _)) = found
-        .iter()
-        .find(|(_, _, exact)| *exact)
-        .or(found.first())
-        .cloned()
-    {
+    if let Some((path, span, _)) = found.iter().find(|(_, _, exact)| *exact).or(found.first()).cloned() {
         return Located::Value { path, span };
     }
     // Default value: point at the deepest table of the key's literal prefix present.
@@ -616,9 +597,7 @@ fn collect_value(
 /// A TOML number as f64.
 fn number(v: &DeValue<'_>) -> Option<f64> {
     match v {
-        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix())
-            .ok()
-            .map(|i| i as f64),
+        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).ok().map(|i| i as f64),
         DeValue::Float(f) => f.as_str().parse().ok(),
         _ => None,
     }

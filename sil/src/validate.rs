@@ -45,27 +45,108 @@ fn check(
         "rel" => dev <= tolerance * thesis.abs(),
         _ => dev <= tolerance,
     };
-    Check { figure, quantity, scenario, thesis, ours, tolerance, tolerance_kind, unit, pass }
+    Check {
+        figure,
+        quantity,
+        scenario,
+        thesis,
+        ours,
+        tolerance,
+        tolerance_kind,
+        unit,
+        pass,
+    }
 }
 
 /// Rows from a `ballistic` summary (thesis §9.2 and Fig. 9.3).
 #[must_use]
 pub fn ballistic_checks(s: &Summary) -> Vec<Check> {
     vec![
-        check("§9.2", "descent time", "ballistic", 114.45, s.descent_time_s.map(|t| t / 60.0), 0.01, "rel", "min"),
-        check("§9.2", "gliding range", "ballistic", 68.09, s.range_m.map(|r| r / 1000.0), 0.01, "rel", "km"),
-        check("§9.2", "vertical touchdown velocity", "ballistic", 3.63, s.touchdown_vz_mps, 0.01, "rel", "m/s"),
-        check("§9.2", "horizontal touchdown velocity", "ballistic", 6.20, s.touchdown_vh_mps, 0.01, "rel", "m/s"),
-        check("Fig. 9.3", "angle of attack (mean after 500 s)", "ballistic", 27.8, s.alpha_mean_deg, 0.1, "abs", "deg"),
-        check("Fig. 9.4", "sideslip, largest |β|", "ballistic", 0.0, Some(s.max_abs_sideslip_deg), 1e-6, "abs", "deg"),
-        check("§9.2", "symmetry: |East| at touchdown", "ballistic", 0.0, s.touchdown_east_m.map(f64::abs), 1e-3, "abs", "m"),
+        check(
+            "§9.2",
+            "descent time",
+            "ballistic",
+            114.45,
+            s.descent_time_s.map(|t| t / 60.0),
+            0.01,
+            "rel",
+            "min",
+        ),
+        check(
+            "§9.2",
+            "gliding range",
+            "ballistic",
+            68.09,
+            s.range_m.map(|r| r / 1000.0),
+            0.01,
+            "rel",
+            "km",
+        ),
+        check(
+            "§9.2",
+            "vertical touchdown velocity",
+            "ballistic",
+            3.63,
+            s.touchdown_vz_mps,
+            0.01,
+            "rel",
+            "m/s",
+        ),
+        check(
+            "§9.2",
+            "horizontal touchdown velocity",
+            "ballistic",
+            6.20,
+            s.touchdown_vh_mps,
+            0.01,
+            "rel",
+            "m/s",
+        ),
+        check(
+            "Fig. 9.3",
+            "angle of attack (mean after 500 s)",
+            "ballistic",
+            27.8,
+            s.alpha_mean_deg,
+            0.1,
+            "abs",
+            "deg",
+        ),
+        check(
+            "Fig. 9.4",
+            "sideslip, largest |β|",
+            "ballistic",
+            0.0,
+            Some(s.max_abs_sideslip_deg),
+            1e-6,
+            "abs",
+            "deg",
+        ),
+        check(
+            "§9.2",
+            "symmetry: |East| at touchdown",
+            "ballistic",
+            0.0,
+            s.touchdown_east_m.map(f64::abs),
+            1e-3,
+            "abs",
+            "m",
+        ),
     ]
 }
 
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
     let sc = scenario::load("ballistic").map_err(ValidateError::Scenario)?;
-    let out = run(&sc, &RunOptions { seed, out: None, progress }).map_err(ValidateError::Run)?;
+    let out = run(
+        &sc,
+        &RunOptions {
+            seed,
+            out: None,
+            progress,
+        },
+    )
+    .map_err(ValidateError::Run)?;
     Ok(ballistic_checks(&out.summary))
 }
 
@@ -98,7 +179,11 @@ pub fn format_table(checks: &[Check]) -> String {
         "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
     ));
     for c in checks {
-        let tol = if c.tolerance_kind == "rel" { format!("±{:.1} %", c.tolerance * 100.0) } else { format!("±{}", c.tolerance) };
+        let tol = if c.tolerance_kind == "rel" {
+            format!("±{:.1} %", c.tolerance * 100.0)
+        } else {
+            format!("±{}", c.tolerance)
+        };
         s.push_str(&format!(
             "{:<9} {:<40} {:<10} {:>10.3} {:>12.4} {:>10} {:<5} {}\n",
             c.figure,

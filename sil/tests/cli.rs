@@ -11,7 +11,10 @@ fn scenarios_lists_ballistic_with_its_description() {
     let out = sil().arg("scenarios").output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    let line = text.lines().find(|l| l.starts_with("ballistic ")).expect("ballistic listed");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("ballistic "))
+        .expect("ballistic listed");
     assert!(line.contains("40 km"), "{line}");
 }
 
@@ -19,8 +22,17 @@ fn scenarios_lists_ballistic_with_its_description() {
 fn bad_scenario_file_fails_with_file_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("typo.toml");
-    std::fs::write(&path, "[scenario]\nname = \"typo\"\ndescription = \"d\"\n\n[plant.geometry]\nspann_m = 3.0\n").unwrap();
-    let out = sil().args(["run", "--scenario"]).arg(&path).arg("--quiet").output().unwrap();
+    std::fs::write(
+        &path,
+        "[scenario]\nname = \"typo\"\ndescription = \"d\"\n\n[plant.geometry]\nspann_m = 3.0\n",
+    )
+    .unwrap();
+    let out = sil()
+        .args(["run", "--scenario"])
+        .arg(&path)
+        .arg("--quiet")
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
@@ -33,7 +45,11 @@ fn bad_scenario_file_fails_with_file_line_and_column() {
 fn out_of_range_value_fails_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("range.toml");
-    std::fs::write(&path, "[scenario]\nname = \"r\"\ndescription = \"d\"\n[initial]\naltitude_m = -5.0\n").unwrap();
+    std::fs::write(
+        &path,
+        "[scenario]\nname = \"r\"\ndescription = \"d\"\n[initial]\naltitude_m = -5.0\n",
+    )
+    .unwrap();
     let out = sil().args(["run", "--scenario"]).arg(&path).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
@@ -51,7 +67,10 @@ fn unknown_scenario_name_lists_the_builtins() {
 
 #[test]
 fn wrong_cli_argument_is_a_usage_error() {
-    let out = sil().args(["run", "--scenario", "ballistic", "--seed", "minus-one"]).output().unwrap();
+    let out = sil()
+        .args(["run", "--scenario", "ballistic", "--seed", "minus-one"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--seed"), "{err}");
@@ -67,7 +86,13 @@ fn truncated_log_is_reported_not_panicked_on() {
         "[scenario]\nname = \"short\"\ndescription = \"d\"\n[plant.sensors]\nperfect_sensors = true\n[stop]\nmax_time_s = 30.0\n",
     )
     .unwrap();
-    let run = sil().args(["run", "--quiet", "--scenario"]).arg(&scenario).arg("--out").arg(&log).output().unwrap();
+    let run = sil()
+        .args(["run", "--quiet", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&log)
+        .output()
+        .unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let bytes = std::fs::read(&log).unwrap();
     std::fs::write(&log, &bytes[..bytes.len() * 2 / 3]).unwrap();

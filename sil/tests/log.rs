@@ -18,9 +18,7 @@ const SOURCE: &str = "[scenario]\nname = \"ballistic\"\ndescription = \"d\"\n";
 
 fn frame(tag: u8, len: usize) -> Vec<u8> {
     // Frame-like bytes: non-zero body, 0x00 delimiter.
-    let mut f: Vec<u8> = (0..len)
-        .map(|i| 1 + (tag as usize * 31 + i) as u8 % 250)
-        .collect();
+    let mut f: Vec<u8> = (0..len).map(|i| 1 + (tag as usize * 31 + i) as u8 % 250).collect();
     f.push(0);
     f
 }
@@ -61,22 +59,14 @@ fn write_run(path: &Path, ticks: u32) -> Vec<LoggedMessage> {
                 velocity_ned_mps: [10.0, 0.0, 3.0],
             };
             w.write_truth(t, k / 5, &truth).unwrap();
-            push(
-                "/plant/truth",
-                t,
-                k / 5,
-                serde_json::to_vec(&truth).unwrap(),
-            );
+            push("/plant/truth", t, k / 5, serde_json::to_vec(&truth).unwrap());
         }
         let tick = frame(6, 10);
         w.write_frame(Topic::Tick, t, k, &tick).unwrap();
         push("/plant/tick", t, k, tick);
     }
-    w.write_summary([
-        ("outcome", "touchdown".to_owned()),
-        ("ticks", ticks.to_string()),
-    ])
-    .unwrap();
+    w.write_summary([("outcome", "touchdown".to_owned()), ("ticks", ticks.to_string())])
+        .unwrap();
     w.finish().expect("finish");
     // Channel order is Topic::ALL then truth.
     let order = |topic: &str| {
@@ -126,10 +116,7 @@ fn round_trip_messages_and_metadata() {
     assert_eq!(sil["scenario.name"], "ballistic");
     assert_eq!(sil["scenario.source"], SOURCE);
     assert_eq!(sil["seed"], "42");
-    assert_eq!(
-        sil["schema_version"],
-        interfaces::SCHEMA_VERSION.to_string()
-    );
+    assert_eq!(sil["schema_version"], interfaces::SCHEMA_VERSION.to_string());
     assert_eq!(sil["git_revision"], log::GIT_REVISION);
     assert_eq!(sil["rate.FSW_RATE_HZ"], "50");
     assert_eq!(sil["rate.FSW_DT_S"], "0.02");
@@ -188,9 +175,7 @@ fn layout_channels_schemas_and_encodings() {
     for record in mcap::read::LinearReader::new(&bytes).unwrap() {
         match record.unwrap() {
             mcap::records::Record::DataEnd(_) => in_summary = true,
-            mcap::records::Record::Schema { header, .. } if in_summary => {
-                schema_ids.push(header.id)
-            }
+            mcap::records::Record::Schema { header, .. } if in_summary => schema_ids.push(header.id),
             mcap::records::Record::Channel(c) if in_summary => channel_ids.push(c.id),
             _ => {}
         }
@@ -223,19 +208,13 @@ fn same_calls_give_identical_bytes() {
     // A thread of its own (other hash keys) gives the same bytes too.
     let p = dir.path().join("thread.mcap");
     let q = p.clone();
-    std::thread::spawn(move || write_run(&q, 30))
-        .join()
-        .unwrap();
+    std::thread::spawn(move || write_run(&q, 30)).join().unwrap();
     assert!(std::fs::read(&p).unwrap() == reference);
 }
 
 #[test]
 fn rates_table_lists_every_rate_constant() {
-    let source = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../interfaces/src/rates.rs"
-    ))
-    .unwrap();
+    let source = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../interfaces/src/rates.rs")).unwrap();
     let declared: Vec<&str> = source
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("pub const "))
@@ -273,30 +252,20 @@ fn truncated_files_read_partially_or_fail_cleanly() {
     let mut first_recovery: Option<(usize, Vec<LoggedMessage>)> = None;
     // Every length through the header and first records and at the end, a stride between.
     let n = bytes.len();
-    let lengths: Vec<usize> = (0..n)
-        .filter(|&l| l < 512 || l + 128 > n || l % 11 == 0)
-        .collect();
+    let lengths: Vec<usize> = (0..n).filter(|&l| l < 512 || l + 128 > n || l % 11 == 0).collect();
     for &len in &lengths {
         std::fs::write(&cut, &bytes[..len]).unwrap();
         let result = std::panic::catch_unwind(|| log::read_log(&cut));
-        let result =
-            result.unwrap_or_else(|_| panic!("read_log panicked on a file cut at {len} bytes"));
+        let result = result.unwrap_or_else(|_| panic!("read_log panicked on a file cut at {len} bytes"));
         match result {
             Ok(LogContents {
                 metadata,
                 messages,
                 truncated,
             }) => {
-                assert!(
-                    truncated,
-                    "cut at {len} of {} not reported as truncated",
-                    bytes.len()
-                );
+                assert!(truncated, "cut at {len} of {} not reported as truncated", bytes.len());
                 for m in &messages {
-                    assert!(
-                        expected.contains(m),
-                        "cut at {len}: message not in the original: {m:?}"
-                    );
+                    assert!(expected.contains(m), "cut at {len}: message not in the original: {m:?}");
                 }
                 match metadata.get("sil") {
                     Some(sil) => assert_eq!(sil["scenario.name"], "ballistic", "cut at {len}"),
@@ -315,10 +284,7 @@ fn truncated_files_read_partially_or_fail_cleanly() {
             }
             Err(e) => {
                 let msg = e.to_string();
-                assert!(
-                    msg.contains(&cut.display().to_string()),
-                    "error names the file: {msg}"
-                );
+                assert!(msg.contains(&cut.display().to_string()), "error names the file: {msg}");
                 assert!(
                     len < 200,
                     "cut at {len}: error where a partial read was expected: {msg}"
@@ -344,11 +310,7 @@ fn truncated_files_read_partially_or_fail_cleanly() {
 fn garbage_empty_and_missing_files_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let garbage = dir.path().join("garbage.mcap");
-    std::fs::write(
-        &garbage,
-        b"this is not an mcap file at all, just some text\n",
-    )
-    .unwrap();
+    std::fs::write(&garbage, b"this is not an mcap file at all, just some text\n").unwrap();
     let err = log::read_log(&garbage).unwrap_err();
     assert!(matches!(err, LogError::NotMcap { .. }));
     let msg = err.to_string();
@@ -375,11 +337,7 @@ fn garbage_empty_and_missing_files_are_clear_errors() {
     assert!(matches!(err, LogError::Io { .. }));
     assert!(err.to_string().contains("missing.mcap"));
 
-    let err = LogWriter::create(
-        &dir.path().join("no/such/dir/x.mcap"),
-        &LogMetadata::new("x", "", 0),
-    )
-    .unwrap_err();
+    let err = LogWriter::create(&dir.path().join("no/such/dir/x.mcap"), &LogMetadata::new("x", "", 0)).unwrap_err();
     assert!(err.to_string().contains("no/such/dir/x.mcap"), "{err}");
 }
 
@@ -390,11 +348,7 @@ fn metadata_map_keys() {
     assert_eq!(meta.schema_version, interfaces::SCHEMA_VERSION);
     assert_eq!(meta.git_revision, log::GIT_REVISION);
     assert!(!log::GIT_REVISION.is_empty());
-    let names: Vec<&str> = meta
-        .crate_versions
-        .iter()
-        .map(|(c, _)| c.as_str())
-        .collect();
+    let names: Vec<&str> = meta.crate_versions.iter().map(|(c, _)| c.as_str()).collect();
     assert_eq!(names, ["interfaces", "fsw", "plant", "sil"]);
     let map = meta.to_map();
     assert_eq!(map.len(), 6 + meta.rates.len() + meta.crate_versions.len());

@@ -30,11 +30,7 @@ fn ballistic_has_the_thesis_values() {
     assert_eq!(loaded.origin, ScenarioOrigin::Builtin("ballistic"));
     assert_eq!(
         loaded.source,
-        scenario::builtins()
-            .iter()
-            .find(|(n, _)| *n == "ballistic")
-            .unwrap()
-            .1
+        scenario::builtins().iter().find(|(n, _)| *n == "ballistic").unwrap().1
     );
     assert!(loaded.source.contains("altitude_m = 40000.0"));
     let s = &loaded.scenario;
@@ -88,11 +84,8 @@ fn every_builtin_parses_validates_and_is_named_after_its_file() {
         assert_eq!(loaded.scenario.meta.name, *name);
         assert_eq!(loaded.source, *source);
         loaded.scenario.validate().expect("validates");
-        let on_disk = std::fs::read_to_string(format!(
-            "{}/scenarios/{name}.toml",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .expect("built-in file exists");
+        let on_disk = std::fs::read_to_string(format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR")))
+            .expect("built-in file exists");
         assert_eq!(on_disk, *source);
     }
     let list = scenario::builtin_list();
@@ -130,10 +123,7 @@ fn unknown_key_names_file_line_column_and_key() {
     let text = format!("{HEAD}[plant.geometry]\nspann_m = 3.0\n");
     let (err, msg, path) = load_err(&text);
     assert_eq!(err.position, Some((5, 1)));
-    assert!(
-        msg.starts_with(&format!("{}:5:1: ", path.display())),
-        "{msg}"
-    );
+    assert!(msg.starts_with(&format!("{}:5:1: ", path.display())), "{msg}");
     assert!(msg.contains("spann_m"), "{msg}");
     assert!(msg.contains("`span_m`"), "lists the expected keys: {msg}");
     assert!(msg.contains("plant.geometry.spann_m"), "{msg}");
@@ -151,10 +141,7 @@ fn wrong_type_names_file_line_column_and_key() {
     let text = format!("{HEAD}[plant.geometry]\nchord_m = 1.0\nspan_m = \"wide\"\n");
     let (err, msg, path) = load_err(&text);
     assert_eq!(err.position, Some((6, 10)), "{msg}");
-    assert!(
-        msg.starts_with(&format!("{}:6:10: ", path.display())),
-        "{msg}"
-    );
+    assert!(msg.starts_with(&format!("{}:6:10: ", path.display())), "{msg}");
     assert!(msg.contains("span_m"), "{msg}");
     assert!(msg.contains("invalid type"), "{msg}");
 
@@ -179,13 +166,7 @@ fn out_of_range_value_points_at_its_key() {
         )),
         "{msg}"
     );
-    assert!(matches!(
-        err.kind,
-        ScenarioErrorKind::Value {
-            defaulted: false,
-            ..
-        }
-    ));
+    assert!(matches!(err.kind, ScenarioErrorKind::Value { defaulted: false, .. }));
 
     // Wildcard key of the validator (`plant.aero.*`) made concrete.
     let (err, msg, _) = load_err(&format!("{HEAD}[plant.aero]\ncd0 = 0.3\ncm_q = 500.0\n"));
@@ -196,9 +177,7 @@ fn out_of_range_value_points_at_its_key() {
     );
 
     // Array element: the pitch of the canopy attitude.
-    let (err, msg, _) = load_err(&format!(
-        "{HEAD}[initial]\ncanopy_euler_deg = [0.0, 95.0, 0.0]\n"
-    ));
+    let (err, msg, _) = load_err(&format!("{HEAD}[initial]\ncanopy_euler_deg = [0.0, 95.0, 0.0]\n"));
     assert_eq!(err.position, Some((5, 26)), "{msg}");
     assert!(
         msg.contains("initial.canopy_euler_deg[1] = 95 is out of range: expected (-89, 89)"),
@@ -222,9 +201,7 @@ fn out_of_range_value_points_at_its_key() {
         msg.contains("fsw.nav_fix_timeout_s = 0 is out of range: expected (0, 60]"),
         "{msg}"
     );
-    let (err, msg, _) = load_err(&format!(
-        "{HEAD}[stop]\nstop_at_touchdown = false\nmax_time_s = 2e6\n"
-    ));
+    let (err, msg, _) = load_err(&format!("{HEAD}[stop]\nstop_at_touchdown = false\nmax_time_s = 2e6\n"));
     assert_eq!(err.position, Some((6, 1)), "{msg}");
     assert!(
         msg.contains("stop.max_time_s = 2000000 is out of range: expected (0, 1e6]"),
@@ -234,10 +211,7 @@ fn out_of_range_value_points_at_its_key() {
     // NaN is out of every range.
     let (err, msg, _) = load_err(&format!("{HEAD}[initial]\naltitude_m = nan\n"));
     assert_eq!(err.position, Some((5, 1)), "{msg}");
-    assert!(
-        msg.contains("initial.altitude_m = NaN is out of range"),
-        "{msg}"
-    );
+    assert!(msg.contains("initial.altitude_m = NaN is out of range"), "{msg}");
 }
 
 #[test]
@@ -249,17 +223,8 @@ fn out_of_range_default_points_at_its_table_and_says_so() {
         msg.contains("plant.geometry.thickness_m = 0.075 is out of range: expected (0, chord_m)"),
         "{msg}"
     );
-    assert!(
-        msg.contains("not set in this file: this is its default value"),
-        "{msg}"
-    );
-    assert!(matches!(
-        err.kind,
-        ScenarioErrorKind::Value {
-            defaulted: true,
-            ..
-        }
-    ));
+    assert!(msg.contains("not set in this file: this is its default value"), "{msg}");
+    assert!(matches!(err.kind, ScenarioErrorKind::Value { defaulted: true, .. }));
 }
 
 #[test]
@@ -286,9 +251,7 @@ fn missing_file_lists_the_builtins() {
     assert!(msg.contains("ballistic"), "{msg}");
 
     let err = scenario::load("balistic").expect_err("misspelt built-in");
-    assert!(err
-        .to_string()
-        .contains("no built-in scenario is named `balistic`"));
+    assert!(err.to_string().contains("no built-in scenario is named `balistic`"));
 }
 
 #[test]
@@ -308,16 +271,14 @@ fn missing_or_bad_scenario_table() {
         "{msg}"
     );
 
-    let (err, msg, _) =
-        load_err("[scenario]\nname = \"x\"\ndescription = \"\"\"two\nlines\"\"\"\n");
+    let (err, msg, _) = load_err("[scenario]\nname = \"x\"\ndescription = \"\"\"two\nlines\"\"\"\n");
     assert_eq!(err.position, Some((3, 1)), "{msg}");
     assert!(msg.contains("scenario.description"), "{msg}");
 }
 
 #[test]
 fn parse_reports_builtin_origin() {
-    let err =
-        scenario::parse("[scenario]\nname = 1\n", ScenarioOrigin::Builtin("x")).expect_err("bad");
+    let err = scenario::parse("[scenario]\nname = 1\n", ScenarioOrigin::Builtin("x")).expect_err("bad");
     assert!(err.to_string().starts_with("builtin:x:2:8: "), "{err}");
 }
 

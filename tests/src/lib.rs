@@ -20,7 +20,15 @@ pub fn inline(source: &str) -> LoadedScenario {
 /// Fly a scenario, optionally recording to `out`.
 #[must_use]
 pub fn fly(sc: &LoadedScenario, seed: u64, out: Option<&Path>) -> RunOutput {
-    run(sc, &RunOptions { seed, out: out.map(Path::to_path_buf), progress: false }).unwrap_or_else(|e| panic!("{e}"))
+    run(
+        sc,
+        &RunOptions {
+            seed,
+            out: out.map(Path::to_path_buf),
+            progress: false,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Relative deviation |ours − reference| / |reference|.

@@ -1,0 +1,150 @@
+//! The flight software's step: first-step behaviour, ingest, staleness, determinism.
+
+use fsw::{ConfigError, Fsw, FswConfig, FswOutputs, InputAssembler};
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, NavFix, TickSync};
+use interfaces::{FswMode, Header};
+
+fn tick(k: u64) -> BusMessage {
+    let time_us = k * interfaces::rates::FSW_DT_US;
+    BusMessage::Tick(TickSync {
+        header: Header { seq: k as u32, time_us },
+        tick: k,
+    })
+}
+
+fn fix(k: u64, north_m: f32) -> BusMessage {
+    let time_us = k * interfaces::rates::FSW_DT_US;
+    BusMessage::NavFix(NavFix {
+        header: Header { seq: k as u32, time_us },
+        position_ned_m: [north_m, 0.0, -40_000.0],
+        velocity_ned_mps: [10.0, 0.0, 3.0],
+        valid: true,
+        ..NavFix::default()
+    })
+}
+
+#[test]
+fn first_step_without_inputs_stays_in_init_and_reports_nan_state() {
+    let mut fsw = Fsw::new(&FswConfig::default()).unwrap();
+    let mut asm = InputAssembler::new();
+    let inputs = asm.push(&tick(0)).unwrap();
+    let out = fsw.step(&inputs);
+    assert_eq!(out.telemetry.mode, FswMode::Init);
+    assert!(out.telemetry.position_ned_m[0].is_nan());
+    assert_eq!(out.telemetry.nav_fix_stale_ticks, 1);
+    assert_eq!(out.actuator.header.seq, 0);
+    assert_eq!(out.actuator.header.time_us, 0);
+    assert!(out.actuator.valid);
+    assert_eq!(out.actuator.delta_a_m, 0.0);
+}
+
+#[test]
+fn a_fix_moves_the_mode_to_ballistic_and_feeds_the_state() {
+    let mut fsw = Fsw::new(&FswConfig::default()).unwrap();
+    let mut asm = InputAssembler::new();
+    assert!(asm.push(&fix(1, 12.5)).is_none());
+    let inputs = asm.push(&tick(1)).unwrap();
+    let out = fsw.step(&inputs);
+    assert_eq!(out.telemetry.mode, FswMode::Ballistic);
+    assert_eq!(out.telemetry.position_ned_m, [12.5, 0.0, -40_000.0]);
+    assert_eq!(out.telemetry.header.time_us, interfaces::rates::FSW_DT_US);
+    assert_eq!(out.telemetry.messages_accepted, 2);
+    assert_eq!(out.telemetry.nav_fix_stale_ticks, 0);
+}
+
+#[test]
+fn stale_fix_is_counted_after_the_timeout() {
+    let mut fsw = Fsw::new(&FswConfig { nav_fix_timeout_s: 0.1 }).unwrap();
+    let mut asm = InputAssembler::new();
+    asm.push(&fix(0, 0.0));
+    let mut stale = 0;
+    for k in 0..20 {
+        let inputs = asm.push(&tick(k)).unwrap();
+        stale = fsw.step(&inputs).telemetry.nav_fix_stale_ticks;
+    }
+    // Ticks 6..=19 are more than 0.1 s (5 ticks) after the fix at t = 0.
+    assert_eq!(stale, 14);
+}
+
+#[test]
+fn invalid_and_non_finite_messages_are_rejected_and_counted() {
+    let mut asm = InputAssembler::new();
+    let h = Header::default();
+    asm.push(&BusMessage::Gyro(GyroSample {
+        header: h,
+        omega_payload_body_radps: [f32::NAN, 0.0, 0.0],
+        valid: true,
+    }));
+    asm.push(&BusMessage::AirData(AirData {
+        header: h,
+        valid: false,
+        ..AirData::default()
+    }));
+    asm.push(&BusMessage::Attitude(AttitudeSample {
+        header: h,
+        euler_canopy_rad: [0.0, f32::INFINITY, 0.0],
+        valid: true,
+        ..AttitudeSample::default()
+    }));
+    asm.push(&BusMessage::Actuator(interfaces::ActuatorCommand::default()));
+    asm.reject_frame();
+    let inputs = asm.push(&tick(0)).unwrap();
+    assert!(inputs.gyro.is_none() && inputs.air_data.is_none() && inputs.attitude.is_none());
+    assert_eq!(inputs.counters.rejected, 5);
+    assert_eq!(inputs.counters.accepted, 1);
+}
+
+#[test]
+fn inputs_do_not_carry_over_to_the_next_tick() {
+    let mut asm = InputAssembler::new();
+    asm.push(&fix(0, 1.0));
+    assert!(asm.push(&tick(0)).unwrap().nav_fix.is_some());
+    assert!(asm.push(&tick(1)).unwrap().nav_fix.is_none());
+}
+
+#[test]
+fn same_inputs_give_bit_identical_outputs_and_reset_restarts() {
+    let run = |fsw: &mut Fsw| {
+        let mut asm = InputAssembler::new();
+        let mut last = None;
+        for k in 0..50 {
+            if k % 5 == 0 {
+                asm.push(&fix(k, k as f32 * 0.3));
+            }
+            let inputs = asm.push(&tick(k)).unwrap();
+            last = Some(fsw.step(&inputs));
+        }
+        last.unwrap()
+    };
+    // Compare the wire bytes: bit identity, NaN fields included.
+    let bytes = |o: &FswOutputs| {
+        let mut buf = [0u8; 2 * interfaces::wire::MAX_FRAME_LEN];
+        let (first, second) = buf.split_at_mut(interfaces::wire::MAX_FRAME_LEN);
+        let n1 = interfaces::wire::encode(&BusMessage::Actuator(o.actuator), first)
+            .unwrap()
+            .len();
+        let n2 = interfaces::wire::encode(&BusMessage::Telemetry(o.telemetry), second)
+            .unwrap()
+            .len();
+        let mut v = [0u8; 2 * interfaces::wire::MAX_FRAME_LEN];
+        v[..n1].copy_from_slice(&first[..n1]);
+        v[n1..n1 + n2].copy_from_slice(&second[..n2]);
+        (v, n1 + n2)
+    };
+    let mut a = Fsw::new(&FswConfig::default()).unwrap();
+    let mut b = Fsw::new(&FswConfig::default()).unwrap();
+    let oa = bytes(&run(&mut a));
+    assert_eq!(oa, bytes(&run(&mut b)));
+    a.reset();
+    assert_eq!(oa, bytes(&run(&mut a)));
+}
+
+#[test]
+fn config_out_of_range_is_refused() {
+    for t in [0.0, -1.0, 61.0, f32::NAN] {
+        assert_eq!(
+            Fsw::new(&FswConfig { nav_fix_timeout_s: t }).err(),
+            Some(ConfigError::NavFixTimeout)
+        );
+    }
+}
