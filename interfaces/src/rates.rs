@@ -38,11 +38,11 @@ pub const fn ticks_per_sample(rate_hz: u32) -> u32 {
 }
 
 const _: () = {
-    assert!(PLANT_RATE_HZ % FSW_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % GYRO_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % ATTITUDE_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % NAV_FIX_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % AIR_DATA_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % MOTOR_TELEMETRY_RATE_HZ == 0);
-    assert!(FSW_RATE_HZ % TRUTH_LOG_RATE_HZ == 0);
+    assert!(PLANT_RATE_HZ.is_multiple_of(FSW_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(GYRO_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(ATTITUDE_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(NAV_FIX_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(AIR_DATA_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(MOTOR_TELEMETRY_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(TRUTH_LOG_RATE_HZ));
 };

@@ -8,7 +8,7 @@ fn main() {
     loop {
         let done = plant.step().unwrap();
         k += 1;
-        if k % ((500.0 / dt) as u64) == 0 {
+        if k.is_multiple_of((500.0 / dt) as u64) {
             let t = plant.truth();
             println!(
                 "t={:.0} h={:.0} alpha={:.3} th_p={:.3} th_b={:.3} V={:.3} vz={:.3}",

@@ -184,6 +184,7 @@ pub fn euler_rates(euler: &Vector3<f64>, omega: &Vector3<f64>) -> Vector3<f64> {
 /// Written out for the fixed size because the generic LU spends more time in its
 /// bookkeeping than in the 12×12 arithmetic.
 #[must_use]
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
 pub fn solve_dense<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) -> Option<SVector<f64, N>> {
     // Row-major working copy: m[r][c], with the right-hand side in x.
     let mut m = [[0.0f64; N]; N];

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 /// Every parameter of the truth model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(Default)]
 pub struct PlantParams {
     /// Canopy and payload geometry and mass (thesis Table 9.1).
     pub geometry: Geometry,
@@ -20,19 +21,6 @@ pub struct PlantParams {
     pub gust_wind: GustWind,
     /// Sensor noise (thesis Table 13.1, eq. 12.23–12.24).
     pub sensors: SensorParams,
-}
-
-impl Default for PlantParams {
-    fn default() -> Self {
-        Self {
-            geometry: Geometry::default(),
-            aero: AeroCoefficients::default(),
-            environment: Environment::default(),
-            drift_wind: DriftWind::default(),
-            gust_wind: GustWind::default(),
-            sensors: SensorParams::default(),
-        }
-    }
 }
 
 /// Geometry and mass (thesis Table 9.1, eq. 9.65–9.68).
@@ -72,6 +60,8 @@ pub struct Geometry {
 impl Default for Geometry {
     fn default() -> Self {
         Self {
+            // Table 9.1 gives S = 3.14 m² (not π: 3.072 m × 1.023 m, §4.5).
+            #[allow(clippy::approx_constant)]
             canopy_area_m2: 3.14,
             span_m: 3.07,
             chord_m: 1.02,

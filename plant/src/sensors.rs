@@ -116,7 +116,7 @@ impl Sensors {
     /// plant's current state. Each stream is due when `tick` is a multiple of its period
     /// in ticks (see `interfaces::rates`).
     pub fn sample(&mut self, tick: u64, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
-        let due = |rate: u32| tick % u64::from(ticks_per_sample(rate)) == 0;
+        let due = |rate: u32| tick.is_multiple_of(u64::from(ticks_per_sample(rate)));
         let s = plant.state();
         let d = plant.diagnostics();
         let p = &self.params;

@@ -194,32 +194,25 @@ struct PlantSummary {
     sim_time_s: f64,
 }
 
-/// Receive with a short bounded spin before blocking. In lockstep the other side answers
-/// within microseconds, and parking/unparking a thread per tick costs more than the
-/// tick's work; the spin only changes *when* the message is taken, never *which*, so the
-/// run stays deterministic.
+/// Receive after a bounded poll that yields the core between tries, then block. In
+/// lockstep the other side answers within microseconds, and parking/unparking a thread
+/// every tick costs more than the tick's work, while busy-spinning would take the core
+/// the recorder needs. Polling only changes *when* a message is taken, never *which*, so
+/// the run stays deterministic.
 fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
-    for i in 0..SPIN_TRIES {
+    for _ in 0..POLL_TRIES {
         match rx.try_recv() {
             Ok(v) => return Ok(v),
             Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
-            Err(crossbeam_channel::TryRecvError::Empty) => {
-                if i < SPIN_SPINS {
-                    std::hint::spin_loop();
-                } else {
-                    thread::yield_now();
-                }
-            }
+            Err(crossbeam_channel::TryRecvError::Empty) => thread::yield_now(),
         }
     }
     rx.recv()
 }
 
-/// Polls before [`recv_spin`] blocks.
-const SPIN_TRIES: u32 = 2000;
-
-/// Of those, busy-wait polls before the rest yield the core.
-const SPIN_SPINS: u32 = 0;
+/// Polls before [`recv_spin`] blocks (measured: 2 000 polls gave the fastest lockstep on
+/// two cores, with or without the recorder thread).
+const POLL_TRIES: u32 = 2_000;
 
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
@@ -443,7 +436,7 @@ fn plant_thread(
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
         plant.apply_command(&command);
 
-        if tick % truth_every == 0 {
+        if tick.is_multiple_of(truth_every) {
             recorder.truth(time_us, &truth);
             recorder.progress(&truth);
         }
@@ -457,7 +450,7 @@ fn plant_thread(
             }
         }
         tick += 1;
-        if tick % RECORD_BATCH_TICKS == 0 && recorder.flush().is_err() {
+        if tick.is_multiple_of(RECORD_BATCH_TICKS) && recorder.flush().is_err() {
             // The recorder stopped on an error: stop flying; the error comes from its join.
             break;
         }

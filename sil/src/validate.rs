@@ -29,6 +29,7 @@ pub struct Check {
     pub pass: bool,
 }
 
+#[allow(clippy::too_many_arguments)] // one row of the table, named at each call
 fn check(
     figure: &'static str,
     quantity: &'static str,
