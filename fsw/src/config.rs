@@ -1,31 +1,63 @@
 //! Flight-software parameters: one documented struct, checked once.
+//!
+//! Keys are stable: scenario files set them under `[fsw]` (serde, `no_std`); unknown keys
+//! are refused by the loader.
 
-/// Parameters of the flight software. Keys are stable: scenario files name them.
-#[derive(Debug, Clone, Copy, PartialEq)]
+use serde::{Deserialize, Serialize};
+
+use crate::guidance::GuidanceParams;
+use crate::model::VehicleParams;
+
+/// Parameters of the flight software.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct FswConfig {
     /// [s] A navigation fix older than this is stale. Default 0.5 (5 fix periods), range (0, 60].
     pub nav_fix_timeout_s: f32,
+    /// On-board model of the vehicle used by the NDI law (its own parameters, so the
+    /// truth can be dispersed away from it). Defaults: thesis values.
+    pub vehicle: VehicleParams,
+    /// Guidance mode and gains.
+    pub guidance: GuidanceParams,
 }
 
 impl Default for FswConfig {
     fn default() -> Self {
-        Self { nav_fix_timeout_s: 0.5 }
+        Self {
+            nav_fix_timeout_s: 0.5,
+            vehicle: VehicleParams::default(),
+            guidance: GuidanceParams::default(),
+        }
     }
 }
 
-/// A parameter out of its range.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum ConfigError {
-    /// `nav_fix_timeout_s` not in (0, 60].
-    NavFixTimeout,
+/// A parameter out of its range: its dotted key under `[fsw]`, the rule, the value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConfigError {
+    /// Dotted key, e.g. `fsw.guidance.yaw_rate_bandwidth_radps`.
+    pub key: &'static str,
+    /// The allowed range or rule.
+    pub expected: &'static str,
+    /// The value given.
+    pub value: f32,
 }
 
 impl core::fmt::Display for ConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ConfigError::NavFixTimeout => f.write_str("nav_fix_timeout_s must be in (0, 60] s"),
-        }
+        write!(
+            f,
+            "{} = {} is out of range: expected {}",
+            self.key, self.value, self.expected
+        )
+    }
+}
+
+/// `Ok` when `ok` holds and `value` is not NaN.
+pub(crate) fn check(key: &'static str, value: f32, ok: bool, expected: &'static str) -> Result<(), ConfigError> {
+    if ok && !value.is_nan() {
+        Ok(())
+    } else {
+        Err(ConfigError { key, expected, value })
     }
 }
 
@@ -33,9 +65,9 @@ impl FswConfig {
     /// Check every parameter against its range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let t = self.nav_fix_timeout_s;
-        if !(t > 0.0 && t <= 60.0) {
-            return Err(ConfigError::NavFixTimeout);
-        }
+        check("fsw.nav_fix_timeout_s", t, t > 0.0 && t <= 60.0, "(0, 60]")?;
+        self.vehicle.validate()?;
+        self.guidance.validate()?;
         Ok(())
     }
 }

@@ -5,14 +5,18 @@
 //! same inputs and state give the same outputs on every target — and takes its time from
 //! the [`interfaces::TickSync`] in the inputs, never from a clock.
 //!
-//! In this build the guidance commands zero deflection (ballistic flight); the vehicle
-//! state is derived straight from the measurements by [`nav::MeasuredState`].
+//! Guidance ([`guidance`]) flies the mode the configuration names: zero deflection, the
+//! NDI heading law of thesis §10.1 on the on-board model ([`model`]), or a constant
+//! deflection. The vehicle state comes straight from the measurements
+//! ([`nav::MeasuredState`]).
 #![no_std]
 #![warn(missing_docs)]
 #![deny(clippy::panic, clippy::unwrap_used, clippy::expect_used)]
 
 pub mod config;
+pub mod guidance;
 pub mod ingest;
+pub mod model;
 pub mod nav;
 
 pub use config::{ConfigError, FswConfig};
@@ -33,6 +37,7 @@ pub struct FswOutputs {
 #[derive(Debug, Clone)]
 pub struct Fsw {
     config: FswConfig,
+    guidance: guidance::Guidance,
     mode: FswMode,
     nav: nav::MeasuredState,
     seq: u32,
@@ -44,7 +49,8 @@ impl Fsw {
     pub fn new(config: &FswConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         Ok(Self {
-            config: *config,
+            config: config.clone(),
+            guidance: guidance::Guidance::new(model::OnboardModel::new(&config.vehicle)),
             mode: FswMode::Init,
             nav: nav::MeasuredState::new(),
             seq: 0,
@@ -73,15 +79,27 @@ impl Fsw {
         let time_us = inputs.tick.header.time_us;
         self.nav.update(inputs, &self.config);
         if self.mode == FswMode::Init && self.nav.has_fix() {
-            self.mode = FswMode::Ballistic;
+            self.mode = match self.config.guidance.mode {
+                guidance::GuidanceMode::Ballistic => FswMode::Ballistic,
+                guidance::GuidanceMode::HeadingProfile => FswMode::HeadingProfile,
+                guidance::GuidanceMode::ConstantDeflection => FswMode::ConstantDeflection,
+            };
         }
         self.last_tick_time_us = Some(time_us);
 
         let header = Header { seq: self.seq, time_us };
         self.seq = self.seq.wrapping_add(1);
 
-        // Ballistic guidance: no deflection (the guidance issue replaces this).
-        let delta_a_cmd_m = 0.0_f32;
+        let time_s = (time_us as f64 * 1e-6) as f32;
+        let dt_s = interfaces::rates::FSW_DT_S as f32;
+        let g = if self.mode == FswMode::Init {
+            self.guidance
+                .step(&guidance::GuidanceParams::default(), time_s, dt_s, None)
+        } else {
+            self.guidance
+                .step(&self.config.guidance, time_s, dt_s, self.nav.model_state().as_ref())
+        };
+        let delta_a_cmd_m = g.delta_a_m;
         let actuator = ActuatorCommand {
             header,
             motor_voltage_v: [0.0, 0.0],
@@ -98,6 +116,10 @@ impl Fsw {
             heading_rad: est.heading_rad,
             airspeed_mps: est.airspeed_mps,
             delta_a_cmd_m,
+            delta_a_desired_m: g.delta_a_desired_m,
+            heading_cmd_rad: g.heading_cmd_rad,
+            yaw_rate_cmd_radps: g.yaw_rate_cmd_radps,
+            saturated: g.saturated,
             messages_accepted: inputs.counters.accepted,
             messages_rejected: inputs.counters.rejected,
             nav_fix_stale_ticks: self.nav.stale_ticks(),

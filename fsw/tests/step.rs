@@ -54,7 +54,11 @@ fn a_fix_moves_the_mode_to_ballistic_and_feeds_the_state() {
 
 #[test]
 fn stale_fix_is_counted_after_the_timeout() {
-    let mut fsw = Fsw::new(&FswConfig { nav_fix_timeout_s: 0.1 }).unwrap();
+    let mut fsw = Fsw::new(&FswConfig {
+        nav_fix_timeout_s: 0.1,
+        ..FswConfig::default()
+    })
+    .unwrap();
     let mut asm = InputAssembler::new();
     asm.push(&fix(0, 0.0));
     let mut stale = 0;
@@ -62,8 +66,8 @@ fn stale_fix_is_counted_after_the_timeout() {
         let inputs = asm.push(&tick(k)).unwrap();
         stale = fsw.step(&inputs).telemetry.nav_fix_stale_ticks;
     }
-    // Ticks 6..=19 are more than 0.1 s (5 ticks) after the fix at t = 0.
-    assert_eq!(stale, 14);
+    // At 100 Hz, ticks 11..=19 are more than 0.1 s (10 ticks) after the fix at t = 0.
+    assert_eq!(stale, 9);
 }
 
 #[test]
@@ -142,9 +146,66 @@ fn same_inputs_give_bit_identical_outputs_and_reset_restarts() {
 #[test]
 fn config_out_of_range_is_refused() {
     for t in [0.0, -1.0, 61.0, f32::NAN] {
-        assert_eq!(
-            Fsw::new(&FswConfig { nav_fix_timeout_s: t }).err(),
-            Some(ConfigError::NavFixTimeout)
-        );
+        let err: ConfigError = Fsw::new(&FswConfig {
+            nav_fix_timeout_s: t,
+            ..FswConfig::default()
+        })
+        .err()
+        .unwrap();
+        assert_eq!(err.key, "fsw.nav_fix_timeout_s");
+        assert!(err.value.is_nan() || err.value == t);
     }
+}
+
+#[test]
+fn heading_profile_and_constant_deflection_modes_are_validated() {
+    use fsw::guidance::{GuidanceMode, HeadingStep};
+    let mut c = FswConfig::default();
+    c.guidance.mode = GuidanceMode::HeadingProfile;
+    assert_eq!(Fsw::new(&c).err().unwrap().key, "fsw.guidance.heading_profile");
+    c.guidance
+        .heading_profile
+        .push(HeadingStep {
+            start_time_s: 10.0,
+            heading_deg: 90.0,
+        })
+        .unwrap();
+    c.guidance
+        .heading_profile
+        .push(HeadingStep {
+            start_time_s: 5.0,
+            heading_deg: 0.0,
+        })
+        .unwrap();
+    assert_eq!(
+        Fsw::new(&c).err().unwrap().key,
+        "fsw.guidance.heading_profile.start_time_s"
+    );
+    c.guidance.heading_profile.pop();
+    assert!(Fsw::new(&c).is_ok());
+    c.guidance.yaw_rate_bandwidth_radps = 0.0;
+    assert_eq!(Fsw::new(&c).err().unwrap().key, "fsw.guidance.yaw_rate_bandwidth_radps");
+}
+
+#[test]
+fn heading_command_follows_the_latest_started_step() {
+    use fsw::guidance::{heading_command_rad, HeadingStep};
+    let p = [
+        HeadingStep {
+            start_time_s: 0.0,
+            heading_deg: 0.0,
+        },
+        HeadingStep {
+            start_time_s: 300.0,
+            heading_deg: 180.0,
+        },
+        HeadingStep {
+            start_time_s: 2000.0,
+            heading_deg: 0.0,
+        },
+    ];
+    assert_eq!(heading_command_rad(&p[1..], 10.0), None);
+    assert_eq!(heading_command_rad(&p, 299.99), Some(0.0));
+    assert_eq!(heading_command_rad(&p, 300.0), Some(core::f32::consts::PI));
+    assert_eq!(heading_command_rad(&p, 2500.0), Some(0.0));
 }

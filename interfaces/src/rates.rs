@@ -4,7 +4,9 @@
 //! fixed steps per fsw tick and every sensor rate divides the fsw rate.
 
 /// [Hz] Flight-software tick rate (guidance, control, estimation run once per tick).
-pub const FSW_RATE_HZ: u32 = 50;
+/// 100 Hz makes the thesis' yaw-rate bandwidth ω_r = 100 rad/s a deadbeat discrete
+/// loop (ω_r·Δt = 1; above 1 the discrete loop overshoots, at 2 it oscillates).
+pub const FSW_RATE_HZ: u32 = 100;
 /// [s] Flight-software tick period.
 pub const FSW_DT_S: f64 = 1.0 / FSW_RATE_HZ as f64;
 /// [µs] Flight-software tick period.
@@ -14,15 +16,15 @@ pub const PLANT_SUBSTEPS_PER_TICK: u32 = 2;
 /// [Hz] Plant fixed-step integration rate.
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
 /// [Hz] Payload gyro sample rate.
-pub const GYRO_RATE_HZ: u32 = 50;
+pub const GYRO_RATE_HZ: u32 = 100;
 /// [Hz] Canopy and payload attitude/rate sample rate.
-pub const ATTITUDE_RATE_HZ: u32 = 50;
+pub const ATTITUDE_RATE_HZ: u32 = 100;
 /// [Hz] Navigation fix (position, ground velocity) rate.
 pub const NAV_FIX_RATE_HZ: u32 = 10;
 /// [Hz] Air-data (airspeed, flight-path and heading angles) rate.
-pub const AIR_DATA_RATE_HZ: u32 = 10;
+pub const AIR_DATA_RATE_HZ: u32 = 50;
 /// [Hz] Motor telemetry (pulley angle, current) rate.
-pub const MOTOR_TELEMETRY_RATE_HZ: u32 = 50;
+pub const MOTOR_TELEMETRY_RATE_HZ: u32 = 100;
 /// [Hz] Actuator command rate (one per fsw tick).
 pub const ACTUATOR_COMMAND_RATE_HZ: u32 = FSW_RATE_HZ;
 /// [Hz] Flight-software telemetry rate (one per fsw tick).

@@ -12,6 +12,10 @@ pub enum FswMode {
     Init,
     /// Unactuated flight: zero deflection commanded.
     Ballistic,
+    /// NDI heading control following the configured heading profile (thesis 10.1).
+    HeadingProfile,
+    /// Constant asymmetric deflection after a start time (thesis 10.2.2 spiral).
+    ConstantDeflection,
 }
 
 /// Flight-software telemetry, one per tick.
@@ -29,8 +33,17 @@ pub struct FswTelemetry {
     pub heading_rad: f32,
     /// [m/s] airspeed as known on board. Invalid: NaN.
     pub airspeed_mps: f32,
-    /// [m] asymmetric deflection commanded.
+    /// [m] asymmetric deflection commanded (after saturation).
     pub delta_a_cmd_m: f32,
+    /// [m] asymmetric deflection the guidance law asked for, before saturation (δa_d, 10.14).
+    /// Invalid: NaN (no law active or state unknown).
+    pub delta_a_desired_m: f32,
+    /// [rad] commanded canopy heading ψ_c. Invalid: NaN (no heading law active).
+    pub heading_cmd_rad: f32,
+    /// [rad/s] commanded canopy yaw rate r_c (outer-loop output, 10.11). Invalid: NaN.
+    pub yaw_rate_cmd_radps: f32,
+    /// The demanded δa exceeded ±δ_max and was clipped this tick.
+    pub saturated: bool,
     /// Messages accepted since start.
     pub messages_accepted: u32,
     /// Messages rejected (invalid flag, non-finite field, out-of-order time) since start.

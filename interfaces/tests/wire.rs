@@ -167,6 +167,10 @@ fn samples() -> Vec<BusMessage> {
             heading_rad: -1.5,
             airspeed_mps: 6.25,
             delta_a_cmd_m: 0.0,
+            delta_a_desired_m: 0.0,
+            heading_cmd_rad: 0.0,
+            yaw_rate_cmd_radps: 0.0,
+            saturated: true,
             messages_accepted: 1_000_000,
             messages_rejected: 3,
             nav_fix_stale_ticks: 0,
@@ -179,6 +183,10 @@ fn samples() -> Vec<BusMessage> {
             heading_rad: f32::NEG_INFINITY,
             airspeed_mps: f32::INFINITY,
             delta_a_cmd_m: -0.0,
+            delta_a_desired_m: -0.0,
+            heading_cmd_rad: -0.0,
+            yaw_rate_cmd_radps: -0.0,
+            saturated: true,
             messages_accepted: u32::MAX,
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
@@ -249,6 +257,10 @@ fn worst_cases() -> Vec<BusMessage> {
             heading_rad: f,
             airspeed_mps: f,
             delta_a_cmd_m: f,
+            delta_a_desired_m: f,
+            heading_cmd_rad: f,
+            yaw_rate_cmd_radps: f,
+            saturated: true,
             messages_accepted: u32::MAX,
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
@@ -329,6 +341,10 @@ fn negative_zero_and_nan_survive_bit_exactly() {
         heading_rad: nan,
         airspeed_mps: f32::NAN,
         delta_a_cmd_m: -0.0,
+        delta_a_desired_m: -0.0,
+        heading_cmd_rad: -0.0,
+        yaw_rate_cmd_radps: -0.0,
+        saturated: true,
         messages_accepted: 0,
         messages_rejected: 0,
         nav_fix_stale_ticks: 0,
@@ -400,7 +416,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Motor, 1 + 15 + 24 + 1),
         (Topic::Tick, 1 + 15 + 10),
         (Topic::Actuator, 1 + 15 + 16 + 1),
-        (Topic::Telemetry, 1 + 15 + 1 + 36 + 15),
+        (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 15),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {
@@ -412,9 +428,9 @@ fn max_frame_len_bound_holds_and_is_tight() {
         assert!(frame_len <= MAX_FRAME_LEN, "{topic:?}: {frame_len} > {MAX_FRAME_LEN}");
         longest = longest.max(frame_len);
     }
-    assert_eq!(MAX_MESSAGE_LEN, 68);
+    assert_eq!(MAX_MESSAGE_LEN, 81);
     assert_eq!(FRAME_OVERHEAD, 6);
-    assert_eq!(MAX_FRAME_LEN, 74);
+    assert_eq!(MAX_FRAME_LEN, 87);
     assert_eq!(longest, MAX_FRAME_LEN, "bound is tight");
     // Ordinary samples never exceed the bound either.
     for msg in samples() {
@@ -541,7 +557,9 @@ fn random_zero_free_strings_are_rejected() {
 #[test]
 fn random_bodies_with_valid_crc_never_panic() {
     // Reaches the postcard layer: random payloads behind a correct CRC. Some may be valid
-    // messages; whatever decodes must re-encode to the identical frame.
+    // messages. postcard accepts non-canonical varints (e.g. 0xC2 0x00 for 66), so a
+    // decoded body need not re-encode to the same bytes; it must re-encode to a canonical
+    // body that is a fixed point of decode → encode.
     let mut rng = Rng::new(0xDEAD_BEEF);
     let mut postcard_errors = 0;
     let mut ok = 0;
@@ -558,7 +576,10 @@ fn random_bodies_with_valid_crc_never_panic() {
         match decode(&frame) {
             Ok(msg) => {
                 ok += 1;
-                assert_eq!(postcard::to_allocvec(&msg).unwrap(), payload);
+                let canonical = postcard::to_allocvec(&msg).unwrap();
+                assert!(canonical.len() <= payload.len());
+                let again: BusMessage = postcard::from_bytes(&canonical).unwrap();
+                assert_eq!(postcard::to_allocvec(&again).unwrap(), canonical);
             }
             Err(DecodeError::Postcard | DecodeError::TrailingBytes) => postcard_errors += 1,
             Err(DecodeError::TooLong) => assert!(frame.len() > MAX_FRAME_LEN),
@@ -621,7 +642,7 @@ fn decode_error_kinds() {
 #[test]
 fn error_display_is_human_readable() {
     assert_eq!(DecodeError::Empty.to_string(), "empty frame");
-    assert!(DecodeError::TooLong.to_string().contains("74 bytes"));
+    assert!(DecodeError::TooLong.to_string().contains("87 bytes"));
     assert!(DecodeError::Cobs.to_string().contains("COBS"));
     assert!(DecodeError::TooShort.to_string().contains("CRC"));
     assert_eq!(
@@ -634,8 +655,8 @@ fn error_display_is_human_readable() {
     );
     assert!(DecodeError::Postcard.to_string().contains("postcard"));
     assert!(DecodeError::TrailingBytes.to_string().contains("left over"));
-    assert!(EncodeError::BufferTooSmall.to_string().contains("74 bytes"));
-    assert!(EncodeError::Postcard.to_string().contains("68 bytes"));
+    assert!(EncodeError::BufferTooSmall.to_string().contains("87 bytes"));
+    assert!(EncodeError::Postcard.to_string().contains("81 bytes"));
     // Usable as std errors.
     let _: Box<dyn std::error::Error> = Box::new(DecodeError::Cobs);
     let _: Box<dyn std::error::Error> = Box::new(EncodeError::BufferTooSmall);
@@ -658,7 +679,7 @@ fn splitter_yields_same_messages_for_every_chunk_size() {
 #[test]
 fn splitter_raw_frames_are_frames_without_delimiter() {
     let (msgs, stream) = stream_of(40);
-    for chunk in [1, 7, 74, 75, 1000] {
+    for chunk in [1, 7, 87, 88, 1000] {
         let mut splitter = FrameSplitter::new();
         let mut frames = Vec::new();
         for piece in stream.chunks(chunk) {

@@ -228,7 +228,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
     let plant = Plant::new(&sc.plant, &sc.initial, options.seed, plant_dt)?;
     let sensors = Sensors::new(&sc.plant.sensors, options.seed);
-    let fsw_config = sc.fsw.to_config();
+    let fsw_config = sc.fsw.clone();
     let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
     let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
     tracing::info!(
@@ -335,6 +335,14 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         max_abs_roll_deg: max_roll,
         max_abs_yaw_deg: max_yaw,
         max_abs_sideslip_deg: p.acc.max_abs_beta_deg(),
+        max_abs_delta_a_m: p.acc.max_abs_delta_a_m(),
+        saturated_time_s: p.acc.saturated_time_s(interfaces::rates::FSW_DT_S),
+        max_lateral_excursion_m: p.acc.max_lateral_excursion_m(),
+        touchdown_lateral_m: td.map(|t| p.acc.lateral_of(t.state.position_ned_m.x, t.state.position_ned_m.y)),
+        yaw_tracking_error_max_deg: p.acc.yaw_tracking_error_max_deg(),
+        spiral_diameter_m: p.acc.spiral_diameter_m(),
+        max_turn_rate_high_dps: p.acc.turn_rates_dps().0,
+        max_turn_rate_low_dps: p.acc.turn_rates_dps().1,
         frames_to_fsw: p.frames_to_fsw,
         frames_from_fsw: p.frames_from_fsw,
         fsw_messages_rejected: p.fsw_rejected,
@@ -423,7 +431,10 @@ fn plant_thread(
             frames_from_fsw += 1;
             match &msg {
                 BusMessage::Actuator(c) => command = Some(*c),
-                BusMessage::Telemetry(t) => fsw_rejected = t.messages_rejected,
+                BusMessage::Telemetry(t) => {
+                    fsw_rejected = t.messages_rejected;
+                    acc.add_telemetry(t, &truth);
+                }
                 _ => {}
             }
             if recorder.enabled() {

@@ -65,38 +65,9 @@ pub struct ScenarioMeta {
     pub thesis_reference: Option<String>,
 }
 
-/// The `[fsw]` table: a serde mirror of [`fsw::FswConfig`] (the fsw crate is `no_std`
-/// without serde). Keys are the `FswConfig` field names; defaults are
-/// `FswConfig::default()`. Conversions destructure exhaustively, so a field added to
-/// `FswConfig` fails to compile here until it is mirrored.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FswSection {
-    /// [s] A navigation fix older than this is stale. Default 0.5, range (0, 60].
-    pub nav_fix_timeout_s: f32,
-}
-
-impl FswSection {
-    /// The flight-software configuration these keys describe.
-    #[must_use]
-    pub fn to_config(&self) -> fsw::FswConfig {
-        let FswSection { nav_fix_timeout_s } = *self;
-        fsw::FswConfig { nav_fix_timeout_s }
-    }
-}
-
-impl From<fsw::FswConfig> for FswSection {
-    fn from(config: fsw::FswConfig) -> Self {
-        let fsw::FswConfig { nav_fix_timeout_s } = config;
-        Self { nav_fix_timeout_s }
-    }
-}
-
-impl Default for FswSection {
-    fn default() -> Self {
-        fsw::FswConfig::default().into()
-    }
-}
+/// The `[fsw]` table is the flight software's own configuration, [`fsw::FswConfig`]
+/// (serde works in the `no_std` crate); keys are its field names, defaults its defaults.
+pub type FswSection = fsw::FswConfig;
 
 /// The `[stop]` table: when the run ends (whichever comes first).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -188,21 +159,12 @@ impl Scenario {
         }
         self.initial.validate()?;
         self.plant.validate()?;
-        if let Err(e) = self.fsw.to_config().validate() {
-            return Err(match e {
-                fsw::ConfigError::NavFixTimeout => Violation {
-                    key: "fsw.nav_fix_timeout_s".to_owned(),
-                    value: self.fsw.nav_fix_timeout_s.to_string(),
-                    expected: "(0, 60]".to_owned(),
-                    numeric_value: Some(f64::from(self.fsw.nav_fix_timeout_s)),
-                },
-                // A rule added to the fsw crate and not yet mapped to its key here.
-                other => Violation {
-                    key: "fsw".to_owned(),
-                    value: "[fsw]".to_owned(),
-                    expected: other.to_string(),
-                    numeric_value: None,
-                },
+        if let Err(e) = self.fsw.validate() {
+            return Err(Violation {
+                key: e.key.to_owned(),
+                value: e.value.to_string(),
+                expected: e.expected.to_owned(),
+                numeric_value: Some(f64::from(e.value)),
             });
         }
         self.stop.validate()?;

@@ -42,6 +42,26 @@ pub struct Summary {
     pub max_abs_yaw_deg: f64,
     /// [deg] largest |sideslip| of the canopy during the flight.
     pub max_abs_sideslip_deg: f64,
+    /// [m] largest |δa| commanded by the fsw.
+    pub max_abs_delta_a_m: f64,
+    /// [s] time during which the fsw clipped δa at ±δ_max.
+    pub saturated_time_s: f64,
+    /// [m] largest distance of C from the nominal ground track (the line through the
+    /// release point along the initial ground velocity).
+    pub max_lateral_excursion_m: f64,
+    /// [m] signed distance of the touchdown point from the nominal ground track (positive
+    /// to the right of the initial direction).
+    pub touchdown_lateral_m: Option<f64>,
+    /// [deg] largest |ψ_c − ψ_P| once settled: more than `YAW_SETTLE_S` after the last
+    /// change of the heading command (null without a heading law).
+    pub yaw_tracking_error_max_deg: Option<f64>,
+    /// [m] diameter of the last full turn before the end of the flight (largest distance
+    /// between two points of it); null if the canopy did not turn a full circle.
+    pub spiral_diameter_m: Option<f64>,
+    /// [deg/s] largest |r_P| (canopy body yaw rate, as thesis Fig. 10.30) above 35 km.
+    pub max_turn_rate_high_dps: Option<f64>,
+    /// [deg/s] largest |r_P| below 5 km.
+    pub max_turn_rate_low_dps: Option<f64>,
     /// Frames sent plant → fsw.
     pub frames_to_fsw: u64,
     /// Frames sent fsw → plant.
@@ -73,9 +93,24 @@ impl Summary {
     }
 }
 
+/// [s] a heading command counts as settled this long after it last changed.
+pub const YAW_SETTLE_S: f64 = 200.0;
+
 /// Running statistics collected once per fsw tick.
 #[derive(Debug, Clone, Default)]
 pub struct Accumulator {
+    max_abs_delta_a_m: f64,
+    saturated_ticks: u64,
+    ticks: u64,
+    max_lateral_m: f64,
+    track_direction: Option<[f64; 2]>,
+    heading_cmd_deg: Option<f64>,
+    heading_cmd_changed_s: f64,
+    yaw_error_max_deg: Option<f64>,
+    turn_high_dps: Option<f64>,
+    turn_low_dps: Option<f64>,
+    /// (time, continuous canopy heading [deg], North, East) at 1 Hz.
+    track: Vec<(f64, f64, f64, f64)>,
     alpha_sum: f64,
     pitch_sum: f64,
     samples_after_settle: u64,
@@ -89,8 +124,49 @@ pub struct Accumulator {
 pub const SETTLE_TIME_S: f64 = 500.0;
 
 impl Accumulator {
+    /// Take the fsw telemetry of one tick, with the truth of the same tick.
+    pub fn add_telemetry(&mut self, t: &interfaces::FswTelemetry, truth: &plant::Truth) {
+        self.ticks += 1;
+        self.max_abs_delta_a_m = self.max_abs_delta_a_m.max(f64::from(t.delta_a_cmd_m).abs());
+        if t.saturated {
+            self.saturated_ticks += 1;
+        }
+        let cmd = f64::from(t.heading_cmd_rad).to_degrees();
+        if cmd.is_finite() {
+            if self.heading_cmd_deg != Some(cmd) {
+                self.heading_cmd_deg = Some(cmd);
+                self.heading_cmd_changed_s = truth.time_s;
+            }
+            if truth.time_s - self.heading_cmd_changed_s >= YAW_SETTLE_S {
+                let e = (cmd - truth.euler_canopy_deg[2]).abs();
+                self.yaw_error_max_deg = Some(self.yaw_error_max_deg.map_or(e, |m: f64| m.max(e)));
+            }
+        }
+    }
+
     /// Take one truth sample.
     pub fn add(&mut self, truth: &plant::Truth) {
+        let v = truth.velocity_ned_mps;
+        let dir = *self.track_direction.get_or_insert_with(|| {
+            let n = v[0].hypot(v[1]);
+            if n > 0.0 {
+                [v[0] / n, v[1] / n]
+            } else {
+                [1.0, 0.0]
+            }
+        });
+        let p = truth.position_ned_m;
+        let lateral = -dir[1] * p[0] + dir[0] * p[1];
+        self.max_lateral_m = self.max_lateral_m.max(lateral.abs());
+        let r = truth.omega_canopy_body_dps[2].abs();
+        if truth.altitude_m > 35_000.0 {
+            self.turn_high_dps = Some(self.turn_high_dps.map_or(r, |m: f64| m.max(r)));
+        } else if truth.altitude_m < 5_000.0 {
+            self.turn_low_dps = Some(self.turn_low_dps.map_or(r, |m: f64| m.max(r)));
+        }
+        if self.track.last().is_none_or(|last| truth.time_s - last.0 >= 1.0) {
+            self.track.push((truth.time_s, truth.euler_canopy_deg[2], p[0], p[1]));
+        }
         if truth.time_s >= SETTLE_TIME_S {
             self.alpha_sum += truth.alpha_deg;
             self.pitch_sum += truth.euler_payload_deg[1];
@@ -120,6 +196,58 @@ impl Accumulator {
     #[must_use]
     pub fn payload_pitch_mean_deg(&self) -> Option<f64> {
         (self.samples_after_settle > 0).then(|| self.pitch_sum / self.samples_after_settle as f64)
+    }
+
+    /// [m] largest |δa| commanded.
+    #[must_use]
+    pub fn max_abs_delta_a_m(&self) -> f64 {
+        self.max_abs_delta_a_m
+    }
+
+    /// [s] time spent saturated, for a tick period `dt_s`.
+    #[must_use]
+    pub fn saturated_time_s(&self, dt_s: f64) -> f64 {
+        self.saturated_ticks as f64 * dt_s
+    }
+
+    /// [m] largest distance from the nominal ground track.
+    #[must_use]
+    pub fn max_lateral_excursion_m(&self) -> f64 {
+        self.max_lateral_m
+    }
+
+    /// [m] signed distance of `north_east` from the nominal ground track.
+    #[must_use]
+    pub fn lateral_of(&self, north_m: f64, east_m: f64) -> f64 {
+        let dir = self.track_direction.unwrap_or([1.0, 0.0]);
+        -dir[1] * north_m + dir[0] * east_m
+    }
+
+    /// [deg] settled yaw tracking error.
+    #[must_use]
+    pub fn yaw_tracking_error_max_deg(&self) -> Option<f64> {
+        self.yaw_error_max_deg
+    }
+
+    /// [deg/s] largest |r_P| above 35 km and below 5 km.
+    #[must_use]
+    pub fn turn_rates_dps(&self) -> (Option<f64>, Option<f64>) {
+        (self.turn_high_dps, self.turn_low_dps)
+    }
+
+    /// [m] diameter of the last full turn (see [`Summary::spiral_diameter_m`]).
+    #[must_use]
+    pub fn spiral_diameter_m(&self) -> Option<f64> {
+        let last = self.track.last()?;
+        let start = self.track.iter().rposition(|s| (last.1 - s.1).abs() >= 360.0)?;
+        let turn = &self.track[start..];
+        let mut d2: f64 = 0.0;
+        for (i, a) in turn.iter().enumerate() {
+            for b in &turn[i + 1..] {
+                d2 = d2.max((a.2 - b.2).powi(2) + (a.3 - b.3).powi(2));
+            }
+        }
+        Some(d2.sqrt())
     }
 
     /// Largest |East|, |roll|, |yaw|.

@@ -136,19 +136,77 @@ pub fn ballistic_checks(s: &Summary) -> Vec<Check> {
     ]
 }
 
+/// Rows from an `s_maneuver_ideal` summary (thesis §10.2.1, Fig. 10.12–10.13).
+#[must_use]
+pub fn s_maneuver_checks(s: &Summary) -> Vec<Check> {
+    vec![check(
+        "Fig. 10.13",
+        "S maneuver: settled |ψ_c − ψ_P| (tracks)",
+        "s_maneuver_ideal",
+        0.0,
+        s.yaw_tracking_error_max_deg,
+        2.0,
+        "abs",
+        "deg",
+    )]
+}
+
+/// Rows from a `spiral_ideal` summary (thesis §10.2.2 and §10.3.1, Fig. 10.16, 10.30).
+#[must_use]
+pub fn spiral_checks(s: &Summary) -> Vec<Check> {
+    vec![
+        check(
+            "§10.2.2",
+            "spiral diameter at touchdown (thesis 550–600)",
+            "spiral_ideal",
+            575.0,
+            s.spiral_diameter_m,
+            75.0,
+            "abs",
+            "m",
+        ),
+        check(
+            "Fig. 10.30",
+            "max turn rate r_P above 35 km (thesis 10–20)",
+            "spiral_ideal",
+            15.0,
+            s.max_turn_rate_high_dps,
+            5.0,
+            "abs",
+            "deg/s",
+        ),
+        check(
+            "Fig. 10.30",
+            "max turn rate r_P below 5 km (thesis < 5)",
+            "spiral_ideal",
+            2.5,
+            s.max_turn_rate_low_dps,
+            2.5,
+            "abs",
+            "deg/s",
+        ),
+    ]
+}
+
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
-    let sc = scenario::load("ballistic").map_err(ValidateError::Scenario)?;
-    let out = run(
-        &sc,
-        &RunOptions {
-            seed,
-            out: None,
-            progress,
-        },
-    )
-    .map_err(ValidateError::Run)?;
-    Ok(ballistic_checks(&out.summary))
+    let fly = |name: &str| -> Result<Summary, ValidateError> {
+        let sc = scenario::load(name).map_err(ValidateError::Scenario)?;
+        Ok(run(
+            &sc,
+            &RunOptions {
+                seed,
+                out: None,
+                progress,
+            },
+        )
+        .map_err(ValidateError::Run)?
+        .summary)
+    };
+    let mut checks = ballistic_checks(&fly("ballistic")?);
+    checks.extend(s_maneuver_checks(&fly("s_maneuver_ideal")?));
+    checks.extend(spiral_checks(&fly("spiral_ideal")?));
+    Ok(checks)
 }
 
 /// Why validation could not run.
@@ -176,7 +234,7 @@ impl std::error::Error for ValidateError {}
 pub fn format_table(checks: &[Check]) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:<9} {:<40} {:<10} {:>10} {:>12} {:>10} {:<5} {}\n",
+        "{:<10} {:<46} {:<16} {:>9} {:>11} {:>10} {:<5} {}\n",
         "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
     ));
     for c in checks {
@@ -186,7 +244,7 @@ pub fn format_table(checks: &[Check]) -> String {
             format!("±{}", c.tolerance)
         };
         s.push_str(&format!(
-            "{:<9} {:<40} {:<10} {:>10.3} {:>12.4} {:>10} {:<5} {}\n",
+            "{:<10} {:<46} {:<16} {:>9.3} {:>11.4} {:>10} {:<5} {}\n",
             c.figure,
             c.quantity,
             c.scenario,

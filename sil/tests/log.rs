@@ -118,9 +118,9 @@ fn round_trip_messages_and_metadata() {
     assert_eq!(sil["seed"], "42");
     assert_eq!(sil["schema_version"], interfaces::SCHEMA_VERSION.to_string());
     assert_eq!(sil["git_revision"], log::GIT_REVISION);
-    assert_eq!(sil["rate.FSW_RATE_HZ"], "50");
-    assert_eq!(sil["rate.FSW_DT_S"], "0.02");
-    assert_eq!(sil["rate.FSW_DT_US"], "20000");
+    assert_eq!(sil["rate.FSW_RATE_HZ"], interfaces::rates::FSW_RATE_HZ.to_string());
+    assert_eq!(sil["rate.FSW_DT_S"], interfaces::rates::FSW_DT_S.to_string());
+    assert_eq!(sil["rate.FSW_DT_US"], interfaces::rates::FSW_DT_US.to_string());
     assert_eq!(sil["version.sil"], env!("CARGO_PKG_VERSION"));
     assert_eq!(sil["version.fsw"], env!("CARGO_PKG_VERSION"));
     let summary = &contents.metadata["summary"];

@@ -57,7 +57,6 @@ fn ballistic_has_the_thesis_values() {
 
     assert_eq!(s.fsw, FswSection::default());
     assert_eq!(s.fsw.nav_fix_timeout_s, 0.5);
-    assert_eq!(s.fsw.to_config(), fsw::FswConfig::default());
 
     assert_eq!(
         s.stop,

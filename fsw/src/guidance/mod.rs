@@ -1,0 +1,312 @@
+//! Guidance: the heading law (NDI, thesis §10.1) and the mode schedule.
+//!
+//! The NDI law is a plain struct (`NdiHeading::step`); the mode logic that picks its
+//! command lives in [`Guidance`]. Both are pure: the same state and time give the same δa.
+
+use heapless::Vec;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check, ConfigError};
+use crate::model::{ModelState, OnboardModel};
+
+/// Maximum number of steps in a heading profile.
+pub const MAX_HEADING_STEPS: usize = 8;
+
+/// Guidance mode, chosen by the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GuidanceMode {
+    /// Zero deflection (unactuated flight).
+    #[default]
+    Ballistic,
+    /// NDI heading control following `heading_profile`.
+    HeadingProfile,
+    /// δa = `constant_delta_a_m` from `constant_start_time_s` on (spiral, §10.2.2).
+    ConstantDeflection,
+}
+
+/// One step of a heading profile: from `start_time_s` on, command `heading_deg`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadingStep {
+    /// [s] time the step takes effect.
+    pub start_time_s: f32,
+    /// [deg] commanded canopy heading ψ_c, from North.
+    pub heading_deg: f32,
+}
+
+/// Guidance parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuidanceParams {
+    /// Mode. Default `ballistic`.
+    pub mode: GuidanceMode,
+    /// [rad/s] outer-loop (heading) bandwidth ω_ψ (10.10). Thesis: 1. Range (0, 10].
+    pub heading_bandwidth_radps: f32,
+    /// [rad/s] inner-loop (yaw-rate) bandwidth ω_r (10.12). Thesis: 100. Range (0, 1000].
+    /// The discrete loop uses min(ω_r, 1/Δt): at the 100 Hz tick, ω_r = 100 is deadbeat.
+    pub yaw_rate_bandwidth_radps: f32,
+    /// [m] saturation |δa| ≤ δ_max (§10.2). Default 0.1, range (0, 1].
+    pub max_delta_a_m: f32,
+    /// Heading profile for `heading_profile` (at most 8 steps, times increasing). Headings
+    /// are continuous (unwrapped), as in thesis 10.15: from 0°, a step to 180° turns right
+    /// and a later step back to 0° turns left; 360° is one full right turn. Before the
+    /// first step no deflection is commanded.
+    pub heading_profile: Vec<HeadingStep, MAX_HEADING_STEPS>,
+    /// [m] deflection of `constant_deflection`. Default 0.1, range [−1, 1].
+    pub constant_delta_a_m: f32,
+    /// [s] start of `constant_deflection`. Default 300, range [0, ∞).
+    pub constant_start_time_s: f32,
+}
+
+impl Default for GuidanceParams {
+    fn default() -> Self {
+        Self {
+            mode: GuidanceMode::Ballistic,
+            heading_bandwidth_radps: 1.0,
+            yaw_rate_bandwidth_radps: 100.0,
+            max_delta_a_m: 0.1,
+            heading_profile: Vec::new(),
+            constant_delta_a_m: 0.1,
+            constant_start_time_s: 300.0,
+        }
+    }
+}
+
+impl GuidanceParams {
+    /// Check every parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let w = self.heading_bandwidth_radps;
+        check(
+            "fsw.guidance.heading_bandwidth_radps",
+            w,
+            w > 0.0 && w <= 10.0,
+            "(0, 10]",
+        )?;
+        let w = self.yaw_rate_bandwidth_radps;
+        check(
+            "fsw.guidance.yaw_rate_bandwidth_radps",
+            w,
+            w > 0.0 && w <= 1000.0,
+            "(0, 1000]",
+        )?;
+        let d = self.max_delta_a_m;
+        check("fsw.guidance.max_delta_a_m", d, d > 0.0 && d <= 1.0, "(0, 1]")?;
+        let d = self.constant_delta_a_m;
+        check("fsw.guidance.constant_delta_a_m", d, d.abs() <= 1.0, "[-1, 1]")?;
+        let t = self.constant_start_time_s;
+        check(
+            "fsw.guidance.constant_start_time_s",
+            t,
+            t >= 0.0 && t.is_finite(),
+            "[0, ∞)",
+        )?;
+        let mut last = f32::NEG_INFINITY;
+        for s in &self.heading_profile {
+            check(
+                "fsw.guidance.heading_profile.start_time_s",
+                s.start_time_s,
+                s.start_time_s >= 0.0 && s.start_time_s > last && s.start_time_s.is_finite(),
+                ">= 0 and strictly increasing",
+            )?;
+            check(
+                "fsw.guidance.heading_profile.heading_deg",
+                s.heading_deg,
+                s.heading_deg.is_finite(),
+                "finite",
+            )?;
+            last = s.start_time_s;
+        }
+        if self.mode == GuidanceMode::HeadingProfile {
+            check(
+                "fsw.guidance.heading_profile",
+                0.0,
+                !self.heading_profile.is_empty(),
+                "at least one step in heading_profile mode",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Wrap an angle to (−π, π].
+#[must_use]
+pub fn wrap_pi(a: f32) -> f32 {
+    let two_pi = core::f32::consts::TAU;
+    let mut w = a % two_pi;
+    if w <= -core::f32::consts::PI {
+        w += two_pi;
+    } else if w > core::f32::consts::PI {
+        w -= two_pi;
+    }
+    w
+}
+
+/// Output of the NDI heading law for one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NdiOutput {
+    /// [rad/s] commanded yaw rate r_c (10.11).
+    pub yaw_rate_cmd_radps: f32,
+    /// [m] δa_d before saturation (10.14).
+    pub delta_a_desired_m: f32,
+    /// [m] δa after saturation.
+    pub delta_a_m: f32,
+    /// |δa_d| > δ_max.
+    pub saturated: bool,
+}
+
+/// NDI heading law, thesis 10.10–10.14: outer loop ψ_c → r_c by inverting the ψ kinematics,
+/// inner loop r_c → δa by inverting the on-board model's ṙ_P equation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NdiHeading {
+    model: OnboardModel,
+}
+
+impl NdiHeading {
+    /// Law with its on-board model.
+    #[must_use]
+    pub fn new(model: OnboardModel) -> Self {
+        Self { model }
+    }
+
+    /// One tick at state `x` with heading command `heading_cmd_rad` and tick period
+    /// `dt_s`. `None` when the model cannot be inverted at this state (no airspeed,
+    /// δa without yaw authority): the caller then commands zero.
+    #[must_use]
+    pub fn step(&self, x: &ModelState, heading_cmd_rad: f32, params: &GuidanceParams, dt_s: f32) -> Option<NdiOutput> {
+        let [phi, theta, _] = x.euler_canopy_rad;
+        let [_, q, r] = x.omega_canopy_radps;
+        // Outer loop, 10.10–10.11, on the continuous heading (as the thesis: 0° → 180° → 0°
+        // turns right, then back left).
+        let psi_dot_d = params.heading_bandwidth_radps * (heading_cmd_rad - x.heading_continuous_rad);
+        let (sf, cf) = libm::sincosf(phi);
+        let ct = libm::cosf(theta);
+        if cf.abs() < 1e-3 || ct.abs() < 1e-3 {
+            return None;
+        }
+        let r_cmd = (psi_dot_d - q * sf / ct) / (cf / ct);
+        // Inner loop, 10.12–10.14, discrete: the bandwidth is capped at 1/Δt (deadbeat).
+        let w_r = if dt_s > 0.0 {
+            params.yaw_rate_bandwidth_radps.min(1.0 / dt_s)
+        } else {
+            params.yaw_rate_bandwidth_radps
+        };
+        let r_dot_d = w_r * (r_cmd - r);
+        let affine = self.model.yaw_accel_affine(x)?;
+        if affine.r_dot_per_delta_a.abs() < 1e-9 {
+            return None;
+        }
+        let delta_d = (r_dot_d - affine.r_dot_free) / affine.r_dot_per_delta_a;
+        if !delta_d.is_finite() {
+            return None;
+        }
+        let max = params.max_delta_a_m;
+        let delta = delta_d.clamp(-max, max);
+        Some(NdiOutput {
+            yaw_rate_cmd_radps: r_cmd,
+            delta_a_desired_m: delta_d,
+            delta_a_m: delta,
+            saturated: delta_d.abs() > max,
+        })
+    }
+}
+
+/// What guidance commands in one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceOutput {
+    /// [m] δa to apply.
+    pub delta_a_m: f32,
+    /// [m] δa the law asked for (NaN when none is active).
+    pub delta_a_desired_m: f32,
+    /// [rad] heading command (NaN when none).
+    pub heading_cmd_rad: f32,
+    /// [rad/s] yaw-rate command (NaN when none).
+    pub yaw_rate_cmd_radps: f32,
+    /// Clipped at δ_max.
+    pub saturated: bool,
+}
+
+impl GuidanceOutput {
+    const NONE: Self = Self {
+        delta_a_m: 0.0,
+        delta_a_desired_m: f32::NAN,
+        heading_cmd_rad: f32::NAN,
+        yaw_rate_cmd_radps: f32::NAN,
+        saturated: false,
+    };
+}
+
+/// Heading command of `profile` at `time_s`: the latest step that has started.
+#[must_use]
+pub fn heading_command_rad(profile: &[HeadingStep], time_s: f32) -> Option<f32> {
+    profile
+        .iter()
+        .rev()
+        .find(|s| time_s >= s.start_time_s)
+        .map(|s| s.heading_deg.to_radians())
+}
+
+/// The mode logic around the laws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guidance {
+    ndi: NdiHeading,
+}
+
+impl Guidance {
+    /// Guidance with the on-board model.
+    #[must_use]
+    pub fn new(model: OnboardModel) -> Self {
+        Self {
+            ndi: NdiHeading::new(model),
+        }
+    }
+
+    /// One tick. `state` is `None` until the vehicle state is known: zero is commanded.
+    #[must_use]
+    pub fn step(&self, params: &GuidanceParams, time_s: f32, dt_s: f32, state: Option<&ModelState>) -> GuidanceOutput {
+        match params.mode {
+            GuidanceMode::Ballistic => GuidanceOutput::NONE,
+            GuidanceMode::ConstantDeflection => {
+                if time_s >= params.constant_start_time_s {
+                    let max = params.max_delta_a_m;
+                    let d = params.constant_delta_a_m;
+                    GuidanceOutput {
+                        delta_a_m: d.clamp(-max, max),
+                        delta_a_desired_m: d,
+                        saturated: d.abs() > max,
+                        ..GuidanceOutput::NONE
+                    }
+                } else {
+                    GuidanceOutput {
+                        delta_a_desired_m: 0.0,
+                        ..GuidanceOutput::NONE
+                    }
+                }
+            }
+            GuidanceMode::HeadingProfile => {
+                let Some(psi_c) = heading_command_rad(&params.heading_profile, time_s) else {
+                    return GuidanceOutput::NONE;
+                };
+                let Some(x) = state else {
+                    return GuidanceOutput {
+                        heading_cmd_rad: psi_c,
+                        ..GuidanceOutput::NONE
+                    };
+                };
+                match self.ndi.step(x, psi_c, params, dt_s) {
+                    Some(o) => GuidanceOutput {
+                        delta_a_m: o.delta_a_m,
+                        delta_a_desired_m: o.delta_a_desired_m,
+                        heading_cmd_rad: psi_c,
+                        yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
+                        saturated: o.saturated,
+                    },
+                    None => GuidanceOutput {
+                        heading_cmd_rad: psi_c,
+                        ..GuidanceOutput::NONE
+                    },
+                }
+            }
+        }
+    }
+}
