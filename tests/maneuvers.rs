@@ -46,13 +46,14 @@ fn spiral_diameter_and_turn_rates_match_thesis_10_2_2_and_10_3_1() {
 /// at states along a spiral, with equal parameters.
 #[test]
 fn onboard_model_yaw_acceleration_matches_the_truth_model() {
-    let params = PlantParams::default();
+    let mut params = PlantParams::default();
+    params.actuators.ideal_actuators = true;
     let truth_model = Model::new(&params);
     let onboard = OnboardModel::new(&VehicleParams::default());
     let mut plant = Plant::new(&params, &InitialState::default(), 0, 0.005).unwrap();
     plant.hold(plant::HeldInputs {
         delta_a_m: 0.06,
-        delta_s_m: 0.0,
+        ..plant::HeldInputs::default()
     });
     let mut checked = 0;
     for k in 0..400_000u32 {

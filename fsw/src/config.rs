@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::MotorControlParams;
 use crate::guidance::GuidanceParams;
 use crate::model::VehicleParams;
 
@@ -19,6 +20,8 @@ pub struct FswConfig {
     pub vehicle: VehicleParams,
     /// Guidance mode and gains.
     pub guidance: GuidanceParams,
+    /// Motor voltage loops.
+    pub motors: MotorControlParams,
 }
 
 impl Default for FswConfig {
@@ -27,6 +30,7 @@ impl Default for FswConfig {
             nav_fix_timeout_s: 0.5,
             vehicle: VehicleParams::default(),
             guidance: GuidanceParams::default(),
+            motors: MotorControlParams::default(),
         }
     }
 }
@@ -68,6 +72,7 @@ impl FswConfig {
         check("fsw.nav_fix_timeout_s", t, t > 0.0 && t <= 60.0, "(0, 60]")?;
         self.vehicle.validate()?;
         self.guidance.validate()?;
+        self.motors.validate()?;
         Ok(())
     }
 }

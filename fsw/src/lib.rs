@@ -14,6 +14,7 @@
 #![deny(clippy::panic, clippy::unwrap_used, clippy::expect_used)]
 
 pub mod config;
+pub mod control;
 pub mod guidance;
 pub mod ingest;
 pub mod model;
@@ -100,9 +101,10 @@ impl Fsw {
                 .step(&self.config.guidance, time_s, dt_s, self.nav.model_state().as_ref())
         };
         let delta_a_cmd_m = g.delta_a_m;
+        let motors = control::motor_voltages(&self.config.motors, delta_a_cmd_m, self.nav.pulley_angles_rad());
         let actuator = ActuatorCommand {
             header,
-            motor_voltage_v: [0.0, 0.0],
+            motor_voltage_v: motors.supply_voltage_v,
             delta_a_m: delta_a_cmd_m,
             delta_s_m: 0.0,
             valid: true,
@@ -120,6 +122,7 @@ impl Fsw {
             heading_cmd_rad: g.heading_cmd_rad,
             yaw_rate_cmd_radps: g.yaw_rate_cmd_radps,
             saturated: g.saturated,
+            line_deflection_desired_m: motors.line_deflection_desired_m,
             messages_accepted: inputs.counters.accepted,
             messages_rejected: inputs.counters.rejected,
             nav_fix_stale_ticks: self.nav.stale_ticks(),

@@ -44,6 +44,8 @@ pub struct FswTelemetry {
     pub yaw_rate_cmd_radps: f32,
     /// The demanded δa exceeded ±δ_max and was clipped this tick.
     pub saturated: bool,
+    /// [m] desired left, right line deflection (index 0 = left), from δa (eq. 3.12).
+    pub line_deflection_desired_m: [f32; 2],
     /// Messages accepted since start.
     pub messages_accepted: u32,
     /// Messages rejected (invalid flag, non-finite field, out-of-order time) since start.

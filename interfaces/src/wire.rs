@@ -59,7 +59,7 @@ const AIR_DATA: usize = HEADER + 5 * F32 + BOOL;
 const MOTOR: usize = HEADER + 3 * 2 * F32 + BOOL;
 const TICK: usize = HEADER + VARINT_U64;
 const ACTUATOR: usize = HEADER + 2 * F32 + 2 * F32 + BOOL;
-const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + BOOL + 3 * VARINT_U32;
+const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + BOOL + 2 * F32 + 3 * VARINT_U32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -99,7 +99,7 @@ pub const MAX_FRAME_LEN: usize = cobs_max_encoded_len(MAX_BODY_LEN) + 1;
 pub const FRAME_OVERHEAD: usize = CRC_LEN + 1 + 1;
 
 const _: () = {
-    assert!(MAX_MESSAGE_LEN == 81);
+    assert!(MAX_MESSAGE_LEN == 89);
     assert!(MAX_FRAME_LEN == MAX_MESSAGE_LEN + FRAME_OVERHEAD);
     // One COBS block holds the whole body, so every frame has exactly FRAME_OVERHEAD.
     assert!(MAX_BODY_LEN <= 254);
@@ -217,6 +217,7 @@ fn wire_size_tripwire(msg: &BusMessage) {
             heading_cmd_rad,
             yaw_rate_cmd_radps,
             saturated,
+            line_deflection_desired_m,
             messages_accepted,
             messages_rejected,
             nav_fix_stale_ticks,
@@ -232,6 +233,7 @@ fn wire_size_tripwire(msg: &BusMessage) {
                 delta_a_cmd_m,
             );
             let _: (&f32, &f32, &f32, &bool) = (delta_a_desired_m, heading_cmd_rad, yaw_rate_cmd_radps, saturated);
+            let _: &[f32; 2] = line_deflection_desired_m;
             let _: (&u32, &u32, &u32) = (messages_accepted, messages_rejected, nav_fix_stale_ticks);
         }
     }

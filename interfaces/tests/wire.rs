@@ -171,6 +171,7 @@ fn samples() -> Vec<BusMessage> {
             heading_cmd_rad: 0.0,
             yaw_rate_cmd_radps: 0.0,
             saturated: true,
+            line_deflection_desired_m: [0.5, -0.25],
             messages_accepted: 1_000_000,
             messages_rejected: 3,
             nav_fix_stale_ticks: 0,
@@ -187,6 +188,7 @@ fn samples() -> Vec<BusMessage> {
             heading_cmd_rad: -0.0,
             yaw_rate_cmd_radps: -0.0,
             saturated: true,
+            line_deflection_desired_m: [0.5, -0.25],
             messages_accepted: u32::MAX,
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
@@ -261,6 +263,7 @@ fn worst_cases() -> Vec<BusMessage> {
             heading_cmd_rad: f,
             yaw_rate_cmd_radps: f,
             saturated: true,
+            line_deflection_desired_m: [0.5, -0.25],
             messages_accepted: u32::MAX,
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
@@ -345,6 +348,7 @@ fn negative_zero_and_nan_survive_bit_exactly() {
         heading_cmd_rad: -0.0,
         yaw_rate_cmd_radps: -0.0,
         saturated: true,
+        line_deflection_desired_m: [0.5, -0.25],
         messages_accepted: 0,
         messages_rejected: 0,
         nav_fix_stale_ticks: 0,
@@ -416,7 +420,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Motor, 1 + 15 + 24 + 1),
         (Topic::Tick, 1 + 15 + 10),
         (Topic::Actuator, 1 + 15 + 16 + 1),
-        (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 15),
+        (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 8 + 15),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {
@@ -428,9 +432,9 @@ fn max_frame_len_bound_holds_and_is_tight() {
         assert!(frame_len <= MAX_FRAME_LEN, "{topic:?}: {frame_len} > {MAX_FRAME_LEN}");
         longest = longest.max(frame_len);
     }
-    assert_eq!(MAX_MESSAGE_LEN, 81);
+    assert_eq!(MAX_MESSAGE_LEN, 89);
     assert_eq!(FRAME_OVERHEAD, 6);
-    assert_eq!(MAX_FRAME_LEN, 87);
+    assert_eq!(MAX_FRAME_LEN, 95);
     assert_eq!(longest, MAX_FRAME_LEN, "bound is tight");
     // Ordinary samples never exceed the bound either.
     for msg in samples() {
@@ -642,7 +646,7 @@ fn decode_error_kinds() {
 #[test]
 fn error_display_is_human_readable() {
     assert_eq!(DecodeError::Empty.to_string(), "empty frame");
-    assert!(DecodeError::TooLong.to_string().contains("87 bytes"));
+    assert!(DecodeError::TooLong.to_string().contains("95 bytes"));
     assert!(DecodeError::Cobs.to_string().contains("COBS"));
     assert!(DecodeError::TooShort.to_string().contains("CRC"));
     assert_eq!(
@@ -655,8 +659,8 @@ fn error_display_is_human_readable() {
     );
     assert!(DecodeError::Postcard.to_string().contains("postcard"));
     assert!(DecodeError::TrailingBytes.to_string().contains("left over"));
-    assert!(EncodeError::BufferTooSmall.to_string().contains("87 bytes"));
-    assert!(EncodeError::Postcard.to_string().contains("81 bytes"));
+    assert!(EncodeError::BufferTooSmall.to_string().contains("95 bytes"));
+    assert!(EncodeError::Postcard.to_string().contains("89 bytes"));
     // Usable as std errors.
     let _: Box<dyn std::error::Error> = Box::new(DecodeError::Cobs);
     let _: Box<dyn std::error::Error> = Box::new(EncodeError::BufferTooSmall);
@@ -679,7 +683,7 @@ fn splitter_yields_same_messages_for_every_chunk_size() {
 #[test]
 fn splitter_raw_frames_are_frames_without_delimiter() {
     let (msgs, stream) = stream_of(40);
-    for chunk in [1, 7, 87, 88, 1000] {
+    for chunk in [1, 7, 95, 96, 1000] {
         let mut splitter = FrameSplitter::new();
         let mut frames = Vec::new();
         for piece in stream.chunks(chunk) {

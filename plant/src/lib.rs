@@ -1,6 +1,7 @@
 //! Truth model (f64) of the Titan parafoil and payload.
 #![warn(missing_docs)]
 
+pub mod actuators;
 pub mod environment;
 pub mod model;
 pub mod params;

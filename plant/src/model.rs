@@ -41,7 +41,7 @@ use crate::environment::density_kg_m3;
 use crate::params::PlantParams;
 
 /// Length of the integrated state vector.
-pub const STATE_LEN: usize = 20;
+pub const STATE_LEN: usize = 26;
 
 /// Integrated state, f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +62,12 @@ pub struct State {
     pub omega_canopy_body_radps: Vector3<f64>,
     /// [rad/s] payload body rates ω_B = [p_B, q_B, r_B] (eq. 9.8).
     pub omega_payload_body_radps: Vector3<f64>,
+    /// [A] armature current of the left and right motor (11.21); zero with ideal actuators.
+    pub motor_current_a: [f64; 2],
+    /// [rad/s] left and right pulley rate.
+    pub pulley_rate_radps: [f64; 2],
+    /// [rad] left and right pulley angle, 0 at rigging, positive reels in (11.23).
+    pub pulley_angle_rad: [f64; 2],
 }
 
 impl State {
@@ -77,6 +83,11 @@ impl State {
         v.fixed_rows_mut::<3>(11).copy_from(&self.euler_payload_rad);
         v.fixed_rows_mut::<3>(14).copy_from(&self.omega_canopy_body_radps);
         v.fixed_rows_mut::<3>(17).copy_from(&self.omega_payload_body_radps);
+        for i in 0..2 {
+            v[20 + i] = self.motor_current_a[i];
+            v[22 + i] = self.pulley_rate_radps[i];
+            v[24 + i] = self.pulley_angle_rad[i];
+        }
         v
     }
 
@@ -92,6 +103,9 @@ impl State {
             euler_payload_rad: v.fixed_rows::<3>(11).into_owned(),
             omega_canopy_body_radps: v.fixed_rows::<3>(14).into_owned(),
             omega_payload_body_radps: v.fixed_rows::<3>(17).into_owned(),
+            motor_current_a: [v[20], v[21]],
+            pulley_rate_radps: [v[22], v[23]],
+            pulley_angle_rad: [v[24], v[25]],
         }
     }
 
@@ -134,6 +148,14 @@ pub struct Diagnostics {
     pub joint_force_ned_n: Vector3<f64>,
     /// [m/s²] acceleration of C (NED).
     pub acceleration_ned_mps2: Vector3<f64>,
+    /// [m] asymmetric deflection that reached the aerodynamics.
+    pub delta_a_effective_m: f64,
+    /// [N] left and right line tension (11.13; zero with ideal actuators).
+    pub line_tension_n: [f64; 2],
+    /// [W] left and right line power f·δ̇ (11.16 with the exact line speed).
+    pub line_power_w: [f64; 2],
+    /// [V] left and right supply voltage applied.
+    pub supply_voltage_v: [f64; 2],
 }
 
 /// Why an evaluation failed.
@@ -572,6 +594,8 @@ impl Model {
             air_velocity_canopy_ned_mps: t_p.transpose() * v_p,
             joint_force_ned_n: f_c,
             acceleration_ned_mps2: dv_c,
+            delta_a_effective_m: u.delta_a_m,
+            ..Diagnostics::default()
         };
         Ok((dx, diag))
     }
@@ -702,6 +726,9 @@ mod tests {
             euler_payload_rad: Vector3::zeros(),
             omega_canopy_body_radps: Vector3::zeros(),
             omega_payload_body_radps: Vector3::zeros(),
+            motor_current_a: [0.0; 2],
+            pulley_rate_radps: [0.0; 2],
+            pulley_angle_rad: [0.0; 2],
         };
         let (dx, d) = m.derivatives(&x, &EvalInputs::default()).unwrap();
         // Apparent mass resists the canopy's acceleration, so C accelerates slightly less

@@ -21,6 +21,8 @@ pub struct PlantParams {
     pub gust_wind: GustWind,
     /// Sensor noise (thesis Table 13.1, eq. 12.23–12.24).
     pub sensors: SensorParams,
+    /// Motors, pulleys and lines (thesis ch. 11, Table 11.1).
+    pub actuators: crate::actuators::ActuatorParams,
 }
 
 /// Geometry and mass (thesis Table 9.1, eq. 9.65–9.68).
@@ -598,6 +600,29 @@ impl PlantParams {
                 "(0, 1e4]",
             )?;
         }
+        let ac = &self.actuators;
+        for (k, v, hi) in [
+            ("plant.actuators.pulley_radius_m", ac.pulley_radius_m, 1.0),
+            ("plant.actuators.inertia_kg_m2", ac.inertia_kg_m2, 10.0),
+            ("plant.actuators.motor_constant", ac.motor_constant, 10.0),
+            ("plant.actuators.resistance_ohm", ac.resistance_ohm, 100.0),
+            ("plant.actuators.inductance_h", ac.inductance_h, 1.0),
+            ("plant.actuators.max_supply_voltage_v", ac.max_supply_voltage_v, 100.0),
+            ("plant.actuators.max_line_travel_m", ac.max_line_travel_m, 1.0),
+        ] {
+            check(
+                k,
+                v,
+                in_open_closed(v, 0.0, hi),
+                "(0, upper bound] (see the parameter's doc)",
+            )?;
+        }
+        check(
+            "plant.actuators.damping_nms_per_rad",
+            ac.damping_nms_per_rad,
+            (0.0..=100.0).contains(&ac.damping_nms_per_rad),
+            "[0, 100]",
+        )?;
         let s = &self.sensors;
         for (k, v) in [
             ("plant.sensors.nav_position_sigma_m", s.nav_position_sigma_m),

@@ -6,7 +6,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::model::{Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
+use crate::actuators::{line_tension, LineGeometry, LEFT, RIGHT};
+use crate::model::{rotation_g_to_body, Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
 use crate::params::{InitialState, ParamError, PlantParams};
 use crate::wind::{drift_wind_ned, GustProcess};
 
@@ -42,6 +43,8 @@ pub struct HeldInputs {
     pub delta_a_m: f64,
     /// [m] symmetric deflection δs.
     pub delta_s_m: f64,
+    /// [V] commanded supply voltage of the left and right motor (the driver saturates it).
+    pub supply_voltage_v: [f64; 2],
 }
 
 /// The interpolated instant at which the altitude of C reaches 0.
@@ -134,8 +137,20 @@ pub struct Truth {
     pub wind_ned_mps: [f64; 3],
     /// [N] joint force magnitude.
     pub joint_force_n: f64,
-    /// [m] asymmetric deflection applied.
+    /// [m] asymmetric deflection that reached the aerodynamics (effective, 11.24).
     pub delta_a_m: f64,
+    /// [m] asymmetric deflection commanded by the fsw (held).
+    pub delta_a_cmd_m: f64,
+    /// [V] left, right supply voltage applied.
+    pub supply_voltage_v: [f64; 2],
+    /// [A] left, right motor current.
+    pub motor_current_a: [f64; 2],
+    /// [rad] left, right pulley angle.
+    pub pulley_angle_rad: [f64; 2],
+    /// [N] left, right line tension.
+    pub line_tension_n: [f64; 2],
+    /// [W] left, right line power.
+    pub line_power_w: [f64; 2],
 }
 
 /// The truth model with its integrator.
@@ -151,6 +166,7 @@ pub struct Plant {
     last_diag: Diagnostics,
     last_wind_ned_mps: Vector3<f64>,
     touchdown: Option<Touchdown>,
+    line_geometry: LineGeometry,
 }
 
 impl Plant {
@@ -176,6 +192,15 @@ impl Plant {
             euler_payload_rad: d2r(initial.payload_euler_deg),
             omega_canopy_body_radps: d2r(initial.canopy_rates_dps),
             omega_payload_body_radps: d2r(initial.payload_rates_dps),
+            motor_current_a: [0.0; 2],
+            pulley_rate_radps: [0.0; 2],
+            pulley_angle_rad: [0.0; 2],
+        };
+        let line_geometry = LineGeometry {
+            r_p_m: model.r_cp_m.norm(),
+            r_b_m: model.r_cb_m.norm(),
+            span_m: params.geometry.span_m,
+            rigging_rad: params.geometry.rigging_angle_deg.to_radians(),
         };
         let gust = GustProcess::new(&params.gust_wind, rng_for(seed, RngStream::Gust), initial.altitude_m);
         let mut plant = Self {
@@ -189,6 +214,7 @@ impl Plant {
             last_diag: Diagnostics::default(),
             last_wind_ned_mps: Vector3::zeros(),
             touchdown: None,
+            line_geometry,
         };
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
@@ -238,14 +264,19 @@ impl Plant {
     }
 
     /// Apply an actuator command from the flight software (zero-order hold until the
-    /// next one). This plant flies ideal actuators: δa and δs reach the aerodynamics
-    /// directly (thesis ch. 10 set-up). An invalid or non-finite command holds zero.
+    /// next one). With ideal actuators δa and δs reach the aerodynamics directly (thesis
+    /// ch. 10 set-up); otherwise the supply voltages drive the motors (ch. 11) and the
+    /// deflection follows the pulleys. An invalid or non-finite command holds zero.
     pub fn apply_command(&mut self, cmd: &interfaces::ActuatorCommand) {
-        let ok = cmd.valid && cmd.delta_a_m.is_finite() && cmd.delta_s_m.is_finite();
+        let ok = cmd.valid
+            && cmd.delta_a_m.is_finite()
+            && cmd.delta_s_m.is_finite()
+            && cmd.motor_voltage_v.iter().all(|v| v.is_finite());
         self.held = if ok {
             HeldInputs {
                 delta_a_m: f64::from(cmd.delta_a_m),
                 delta_s_m: f64::from(cmd.delta_s_m),
+                supply_voltage_v: [f64::from(cmd.motor_voltage_v[0]), f64::from(cmd.motor_voltage_v[1])],
             }
         } else {
             HeldInputs::default()
@@ -274,15 +305,54 @@ impl Plant {
 
     fn eval(&self, t: f64, x: &State) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), PlantError> {
         let (wind, wind_rate) = self.wind_at(t, x);
+        let p = self.model.params();
+        let act = &p.actuators;
+        let deflection = [
+            act.effective_deflection_m(x.pulley_angle_rad[LEFT]),
+            act.effective_deflection_m(x.pulley_angle_rad[RIGHT]),
+        ];
+        let (delta_a_m, delta_s_m) = if act.ideal_actuators {
+            (self.held.delta_a_m, self.held.delta_s_m)
+        } else {
+            // Eq. 3.12: δa = δr − δl (see actuators.rs on 11.1–11.2).
+            (deflection[RIGHT] - deflection[LEFT], 0.0)
+        };
         let inputs = EvalInputs {
-            delta_a_m: self.held.delta_a_m,
-            delta_s_m: self.held.delta_s_m,
+            delta_a_m,
+            delta_s_m,
             wind_ned_mps: wind,
             wind_rate_ned_mps2: wind_rate,
         };
-        self.model
+        let (mut dx, mut diag) = self
+            .model
             .derivatives(x, &inputs)
-            .map_err(|error| PlantError::Model { time_s: t, error })
+            .map_err(|error| PlantError::Model { time_s: t, error })?;
+        if !act.ideal_actuators {
+            let q_s = 0.5 * diag.density_kg_m3 * diag.airspeed_canopy_mps.powi(2) * p.geometry.canopy_area_m2;
+            let t_p = rotation_g_to_body(&x.euler_canopy_rad);
+            let t_b = rotation_g_to_body(&x.euler_payload_rad);
+            for side in [LEFT, RIGHT] {
+                let (f, _) = line_tension(
+                    &self.line_geometry,
+                    p.aero.cl_roll_delta_a,
+                    p.aero.cn_delta_a,
+                    q_s,
+                    deflection[side],
+                    side,
+                    &t_p,
+                    &t_b,
+                );
+                let e = act.applied_voltage_v(self.held.supply_voltage_v[side]);
+                let (di, dw, dth) = act.motor_derivatives(x.motor_current_a[side], x.pulley_rate_radps[side], e, f);
+                dx[20 + side] = di;
+                dx[22 + side] = dw;
+                dx[24 + side] = dth;
+                diag.line_tension_n[side] = f;
+                diag.line_power_w[side] = f * act.pulley_radius_m * x.pulley_rate_radps[side];
+                diag.supply_voltage_v[side] = e;
+            }
+        }
+        Ok((dx, diag))
     }
 
     fn rk4(&self, t: f64, x0: &State, h: f64) -> Result<State, PlantError> {
@@ -386,7 +456,13 @@ impl Plant {
             density_kg_m3: d.density_kg_m3,
             wind_ned_mps: self.last_wind_ned_mps.into(),
             joint_force_n: d.joint_force_ned_n.norm(),
-            delta_a_m: self.held.delta_a_m,
+            delta_a_m: d.delta_a_effective_m,
+            delta_a_cmd_m: self.held.delta_a_m,
+            supply_voltage_v: d.supply_voltage_v,
+            motor_current_a: s.motor_current_a,
+            pulley_angle_rad: s.pulley_angle_rad,
+            line_tension_n: d.line_tension_n,
+            line_power_w: d.line_power_w,
         }
     }
 }

@@ -1,8 +1,10 @@
 //! Sensors the flight software reads, with the thesis' noise (Table 13.1; gyro eq.
 //! 12.23–12.24). With `perfect_sensors` set, every sensor reports the truth exactly.
 
-use interfaces::rates::{ticks_per_sample, AIR_DATA_RATE_HZ, ATTITUDE_RATE_HZ, GYRO_RATE_HZ, NAV_FIX_RATE_HZ};
-use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, NavFix};
+use interfaces::rates::{
+    ticks_per_sample, AIR_DATA_RATE_HZ, ATTITUDE_RATE_HZ, GYRO_RATE_HZ, MOTOR_TELEMETRY_RATE_HZ, NAV_FIX_RATE_HZ,
+};
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, MotorTelemetry, NavFix};
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -85,6 +87,7 @@ struct Seq {
     attitude: u32,
     nav: u32,
     air: u32,
+    motor: u32,
 }
 
 /// All plant sensors.
@@ -226,6 +229,22 @@ impl Sensors {
             };
             out.push(BusMessage::AirData(sample));
             self.seq.air = self.seq.air.wrapping_add(1);
+        }
+
+        // Pulley encoders and current sensors (exact readings), only when motors fly.
+        if due(MOTOR_TELEMETRY_RATE_HZ) && !plant.model().params().actuators.ideal_actuators {
+            let f2 = |v: [f64; 2]| [v[0] as f32, v[1] as f32];
+            out.push(BusMessage::Motor(MotorTelemetry {
+                header: Header {
+                    seq: self.seq.motor,
+                    time_us,
+                },
+                pulley_angle_rad: f2(s.pulley_angle_rad),
+                pulley_rate_radps: f2(s.pulley_rate_radps),
+                motor_current_a: f2(s.motor_current_a),
+                valid: true,
+            }));
+            self.seq.motor = self.seq.motor.wrapping_add(1);
         }
     }
 }

@@ -28,6 +28,7 @@ pub struct MeasuredState {
     air: Option<interfaces::AirData>,
     altitude_m: Option<f32>,
     heading_continuous_rad: f32,
+    pulley_angle_rad: Option<[f32; 2]>,
     last_fix_time_us: Option<u64>,
     stale_ticks: u32,
 }
@@ -53,6 +54,7 @@ impl MeasuredState {
             air: None,
             altitude_m: None,
             heading_continuous_rad: 0.0,
+            pulley_angle_rad: None,
             last_fix_time_us: None,
             stale_ticks: 0,
         }
@@ -75,6 +77,9 @@ impl MeasuredState {
             };
             self.estimate.heading_rad = psi;
             self.attitude = Some(*att);
+        }
+        if let Some(m) = &inputs.motor {
+            self.pulley_angle_rad = Some(m.pulley_angle_rad);
         }
         if let Some(air) = &inputs.air_data {
             self.estimate.airspeed_mps = air.airspeed_mps;
@@ -122,6 +127,12 @@ impl MeasuredState {
             air_velocity_canopy_body_mps: [v * ca * cb, v * sb, v * sa * cb],
             heading_continuous_rad: self.heading_continuous_rad,
         })
+    }
+
+    /// [rad] latest measured left, right pulley angle (`None` before the first sample).
+    #[must_use]
+    pub fn pulley_angles_rad(&self) -> Option<[f32; 2]> {
+        self.pulley_angle_rad
     }
 
     /// Current estimate.

@@ -1,0 +1,82 @@
+//! Motor voltage control (thesis §11.2): δa → left/right line deflection (3.12, see the
+//! README on 11.1–11.2), pulley-angle reference θ_d = δ/R_m (11.23), and the P law
+//! e_a = K·(θ_d − θ) (11.22), saturated at |e_a| ≤ e_a,max, one loop per motor per tick.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check, ConfigError};
+
+/// Motor-loop parameters (thesis Table 11.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotorControlParams {
+    /// [V/rad] proportional gain K_control (11.22). Default 3, range (0, 1000].
+    pub gain_v_per_rad: f32,
+    /// [V] supply-voltage limit e_a,max. Default 0.1, range (0, 100].
+    pub max_supply_voltage_v: f32,
+    /// [m] pulley radius R_m as known on board (11.23). Default 0.04775, range (0, 1].
+    pub pulley_radius_m: f32,
+}
+
+impl Default for MotorControlParams {
+    fn default() -> Self {
+        Self {
+            gain_v_per_rad: 3.0,
+            max_supply_voltage_v: 0.1,
+            pulley_radius_m: 0.04775,
+        }
+    }
+}
+
+impl MotorControlParams {
+    /// Check every parameter.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = self.gain_v_per_rad;
+        check("fsw.motors.gain_v_per_rad", g, g > 0.0 && g <= 1000.0, "(0, 1000]")?;
+        let v = self.max_supply_voltage_v;
+        check("fsw.motors.max_supply_voltage_v", v, v > 0.0 && v <= 100.0, "(0, 100]")?;
+        let r = self.pulley_radius_m;
+        check("fsw.motors.pulley_radius_m", r, r > 0.0 && r <= 1.0, "(0, 1]")?;
+        Ok(())
+    }
+}
+
+/// Left and right line deflection for an asymmetric deflection (eq. 3.12, δa = δr − δl):
+/// δa > 0 pulls the right line, δa < 0 the left one. Index 0 = left, 1 = right.
+#[must_use]
+pub fn split_deflection(delta_a_m: f32) -> [f32; 2] {
+    if delta_a_m >= 0.0 {
+        [0.0, delta_a_m]
+    } else {
+        [-delta_a_m, 0.0]
+    }
+}
+
+/// Output of the motor loops for one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorCommand {
+    /// [m] desired left, right line deflection.
+    pub line_deflection_desired_m: [f32; 2],
+    /// [V] supply voltage, left and right.
+    pub supply_voltage_v: [f32; 2],
+}
+
+/// The two P loops (11.22–11.23). `pulley_angle_rad` is the latest measured pulley
+/// angle of each motor; without a measurement the loop commands 0 V.
+#[must_use]
+pub fn motor_voltages(params: &MotorControlParams, delta_a_m: f32, pulley_angle_rad: Option<[f32; 2]>) -> MotorCommand {
+    let desired = split_deflection(delta_a_m);
+    let mut volts = [0.0f32; 2];
+    if let Some(theta) = pulley_angle_rad {
+        for i in 0..2 {
+            let theta_d = desired[i] / params.pulley_radius_m;
+            let e = params.gain_v_per_rad * (theta_d - theta[i]);
+            let max = params.max_supply_voltage_v;
+            volts[i] = if e.is_finite() { e.clamp(-max, max) } else { 0.0 };
+        }
+    }
+    MotorCommand {
+        line_deflection_desired_m: desired,
+        supply_voltage_v: volts,
+    }
+}
