@@ -343,6 +343,12 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         spiral_diameter_m: p.acc.spiral_diameter_m(),
         max_turn_rate_high_dps: p.acc.turn_rates_dps().0,
         max_turn_rate_low_dps: p.acc.turn_rates_dps().1,
+        max_line_tension_n: p.acc.motor_extremes().0,
+        max_motor_power_w: p.acc.motor_extremes().1,
+        max_supply_voltage_v: p.acc.motor_extremes().2,
+        voltage_sign_changes: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).0,
+        voltage_saturated_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).1,
+        settled_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).2,
         frames_to_fsw: p.frames_to_fsw,
         frames_from_fsw: p.frames_from_fsw,
         fsw_messages_rejected: p.fsw_rejected,
@@ -395,6 +401,7 @@ fn plant_thread(
     let mut msgs: Vec<BusMessage> = Vec::with_capacity(8);
     let (mut frames_to_fsw, mut frames_from_fsw, mut fsw_rejected) = (0u64, 0u64, 0u32);
     let mut framed: Vec<u8> = Vec::with_capacity(MAX_FRAME_LEN);
+    let max_voltage_v = plant.model().params().actuators.max_supply_voltage_v;
     let mut tick: u64 = 0;
     loop {
         let time_us = tick * FSW_DT_US;
@@ -433,7 +440,7 @@ fn plant_thread(
                 BusMessage::Actuator(c) => command = Some(*c),
                 BusMessage::Telemetry(t) => {
                     fsw_rejected = t.messages_rejected;
-                    acc.add_telemetry(t, &truth);
+                    acc.add_telemetry(t, &truth, max_voltage_v);
                 }
                 _ => {}
             }

@@ -62,6 +62,19 @@ pub struct Summary {
     pub max_turn_rate_high_dps: Option<f64>,
     /// [deg/s] largest |r_P| below 5 km.
     pub max_turn_rate_low_dps: Option<f64>,
+    /// [N] largest control-line tension (11.13), either line.
+    pub max_line_tension_n: f64,
+    /// [W] largest |line power| f·δ̇ (11.16, exact line speed), either motor.
+    pub max_motor_power_w: f64,
+    /// [V] largest |supply voltage| applied, either motor.
+    pub max_supply_voltage_v: f64,
+    /// Sign changes of the applied supply voltage, both motors, counted while settled
+    /// (no heading command, or more than `YAW_SETTLE_S` after its last change).
+    pub voltage_sign_changes: u64,
+    /// [s] time a supply voltage sat at its limit while settled (either motor).
+    pub voltage_saturated_time_s: f64,
+    /// [s] time counted as settled for the two voltage figures.
+    pub settled_time_s: f64,
     /// Frames sent plant → fsw.
     pub frames_to_fsw: u64,
     /// Frames sent fsw → plant.
@@ -93,6 +106,9 @@ impl Summary {
     }
 }
 
+/// A supply voltage counts as saturated at this fraction of the driver's limit.
+pub const VOLTAGE_LIMIT_FRACTION: f64 = 0.999;
+
 /// [s] a heading command counts as settled this long after it last changed.
 pub const YAW_SETTLE_S: f64 = 200.0;
 
@@ -109,6 +125,13 @@ pub struct Accumulator {
     yaw_error_max_deg: Option<f64>,
     turn_high_dps: Option<f64>,
     turn_low_dps: Option<f64>,
+    max_tension_n: f64,
+    max_power_w: f64,
+    max_voltage_v: f64,
+    voltage_sign: [i8; 2],
+    voltage_sign_changes: u64,
+    voltage_saturated_ticks: u64,
+    settled_ticks: u64,
     /// (time, continuous canopy heading [deg], North, East) at 1 Hz.
     track: Vec<(f64, f64, f64, f64)>,
     alpha_sum: f64,
@@ -125,13 +148,40 @@ pub const SETTLE_TIME_S: f64 = 500.0;
 
 impl Accumulator {
     /// Take the fsw telemetry of one tick, with the truth of the same tick.
-    pub fn add_telemetry(&mut self, t: &interfaces::FswTelemetry, truth: &plant::Truth) {
+    pub fn add_telemetry(&mut self, t: &interfaces::FswTelemetry, truth: &plant::Truth, max_voltage_v: f64) {
         self.ticks += 1;
         self.max_abs_delta_a_m = self.max_abs_delta_a_m.max(f64::from(t.delta_a_cmd_m).abs());
         if t.saturated {
             self.saturated_ticks += 1;
         }
         let cmd = f64::from(t.heading_cmd_rad).to_degrees();
+        let settled = !cmd.is_finite()
+            || (self.heading_cmd_deg == Some(cmd) && truth.time_s - self.heading_cmd_changed_s >= YAW_SETTLE_S);
+        if settled {
+            self.settled_ticks += 1;
+        }
+        for side in 0..2 {
+            let v = truth.supply_voltage_v[side];
+            self.max_voltage_v = self.max_voltage_v.max(v.abs());
+            self.max_tension_n = self.max_tension_n.max(truth.line_tension_n[side]);
+            self.max_power_w = self.max_power_w.max(truth.line_power_w[side].abs());
+            let sign = if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if sign != 0 {
+                if settled && self.voltage_sign[side] != 0 && sign != self.voltage_sign[side] {
+                    self.voltage_sign_changes += 1;
+                }
+                self.voltage_sign[side] = sign;
+            }
+            if settled && v.abs() >= VOLTAGE_LIMIT_FRACTION * max_voltage_v {
+                self.voltage_saturated_ticks += 1;
+            }
+        }
         if cmd.is_finite() {
             if self.heading_cmd_deg != Some(cmd) {
                 self.heading_cmd_deg = Some(cmd);
@@ -196,6 +246,23 @@ impl Accumulator {
     #[must_use]
     pub fn payload_pitch_mean_deg(&self) -> Option<f64> {
         (self.samples_after_settle > 0).then(|| self.pitch_sum / self.samples_after_settle as f64)
+    }
+
+    /// (max tension [N], max |power| [W], max |voltage| [V]).
+    #[must_use]
+    pub fn motor_extremes(&self) -> (f64, f64, f64) {
+        (self.max_tension_n, self.max_power_w, self.max_voltage_v)
+    }
+
+    /// (sign changes, saturated time [s], settled time [s]) of the supply voltages while
+    /// settled, for a tick period `dt_s`.
+    #[must_use]
+    pub fn voltage_activity(&self, dt_s: f64) -> (u64, f64, f64) {
+        (
+            self.voltage_sign_changes,
+            self.voltage_saturated_ticks as f64 * dt_s,
+            self.settled_ticks as f64 * dt_s,
+        )
     }
 
     /// [m] largest |δa| commanded.

@@ -188,6 +188,33 @@ pub fn spiral_checks(s: &Summary) -> Vec<Check> {
     ]
 }
 
+/// Rows on the motors (thesis §11.3): tension and line power of a motor-in-the-loop run.
+#[must_use]
+pub fn motor_checks(s: &Summary, scenario: &'static str, thesis_power_w: f64) -> Vec<Check> {
+    vec![
+        check(
+            "§11.3",
+            "max line tension (thesis ≈ 13)",
+            scenario,
+            13.0,
+            Some(s.max_line_tension_n),
+            0.4,
+            "rel",
+            "N",
+        ),
+        check(
+            "§11.3",
+            "max line power (exact line speed)",
+            scenario,
+            thesis_power_w,
+            Some(s.max_motor_power_w),
+            0.8,
+            "rel",
+            "W",
+        ),
+    ]
+}
+
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
     let fly = |name: &str| -> Result<Summary, ValidateError> {
@@ -206,6 +233,8 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
     let mut checks = ballistic_checks(&fly("ballistic")?);
     checks.extend(s_maneuver_checks(&fly("s_maneuver_ideal")?));
     checks.extend(spiral_checks(&fly("spiral_ideal")?));
+    checks.extend(motor_checks(&fly("s_maneuver")?, "s_maneuver", 1.3));
+    checks.extend(motor_checks(&fly("spiral")?, "spiral", 0.75));
     Ok(checks)
 }
 

@@ -1,6 +1,8 @@
 //! Motor voltage control (thesis §11.2): δa → left/right line deflection (3.12, see the
 //! README on 11.1–11.2), pulley-angle reference θ_d = δ/R_m (11.23), and the P law
-//! e_a = K·(θ_d − θ) (11.22), saturated at |e_a| ≤ e_a,max, one loop per motor per tick.
+//! e_a = K·(θ_d − θ) (11.22), saturated at |e_a| ≤ e_a,max, with a small deadband, one
+//! loop per motor per tick (100 Hz: 3× the motor's electrical pole at 31 and 71 rad/s, so
+//! the discrete loop keeps the continuous loop's ≈ 20 rad/s crossover).
 
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +18,10 @@ pub struct MotorControlParams {
     pub max_supply_voltage_v: f32,
     /// [m] pulley radius R_m as known on board (11.23). Default 0.04775, range (0, 1].
     pub pulley_radius_m: f32,
+    /// [rad] pulley-angle error below which no voltage is applied (not in the thesis: the
+    /// P loop alone rings around its set point, flipping the voltage every tick).
+    /// Default 0.004 (0.2 mm of line), range [0, 1].
+    pub deadband_rad: f32,
 }
 
 impl Default for MotorControlParams {
@@ -24,6 +30,7 @@ impl Default for MotorControlParams {
             gain_v_per_rad: 3.0,
             max_supply_voltage_v: 0.1,
             pulley_radius_m: 0.04775,
+            deadband_rad: 0.004,
         }
     }
 }
@@ -37,6 +44,8 @@ impl MotorControlParams {
         check("fsw.motors.max_supply_voltage_v", v, v > 0.0 && v <= 100.0, "(0, 100]")?;
         let r = self.pulley_radius_m;
         check("fsw.motors.pulley_radius_m", r, r > 0.0 && r <= 1.0, "(0, 1]")?;
+        let d = self.deadband_rad;
+        check("fsw.motors.deadband_rad", d, (0.0..=1.0).contains(&d), "[0, 1]")?;
         Ok(())
     }
 }
@@ -70,7 +79,12 @@ pub fn motor_voltages(params: &MotorControlParams, delta_a_m: f32, pulley_angle_
     if let Some(theta) = pulley_angle_rad {
         for i in 0..2 {
             let theta_d = desired[i] / params.pulley_radius_m;
-            let e = params.gain_v_per_rad * (theta_d - theta[i]);
+            let err = theta_d - theta[i];
+            let e = if err.abs() < params.deadband_rad {
+                0.0
+            } else {
+                params.gain_v_per_rad * err
+            };
             let max = params.max_supply_voltage_v;
             volts[i] = if e.is_finite() { e.clamp(-max, max) } else { 0.0 };
         }
