@@ -10,7 +10,7 @@
 #   make clean          remove target/ (host and embedded builds) and out/
 
 CARGO ?= cargo
-SCENARIO ?= ballistic
+SCENARIO ?= blast_of_wind
 OUT ?= out
 EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
 

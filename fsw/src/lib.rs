@@ -84,6 +84,8 @@ impl Fsw {
                 guidance::GuidanceMode::Ballistic => FswMode::Ballistic,
                 guidance::GuidanceMode::HeadingProfile => FswMode::HeadingProfile,
                 guidance::GuidanceMode::ConstantDeflection => FswMode::ConstantDeflection,
+                guidance::GuidanceMode::LateralTrackHold => FswMode::LateralTrackHold,
+                guidance::GuidanceMode::CrabTrackHold => FswMode::CrabTrackHold,
             };
         }
         self.last_tick_time_us = Some(time_us);
@@ -95,10 +97,20 @@ impl Fsw {
         let dt_s = interfaces::rates::FSW_DT_S as f32;
         let g = if self.mode == FswMode::Init {
             self.guidance
-                .step(&guidance::GuidanceParams::default(), time_s, dt_s, None)
+                .step(&guidance::GuidanceParams::default(), time_s, dt_s, None, None)
         } else {
-            self.guidance
-                .step(&self.config.guidance, time_s, dt_s, self.nav.model_state().as_ref())
+            let e = self.nav.estimate();
+            let track = self.nav.has_fix().then_some((
+                [e.position_ned_m[0], e.position_ned_m[1]],
+                [e.velocity_ned_mps[0], e.velocity_ned_mps[1]],
+            ));
+            self.guidance.step(
+                &self.config.guidance,
+                time_s,
+                dt_s,
+                self.nav.model_state().as_ref(),
+                track,
+            )
         };
         let delta_a_cmd_m = g.delta_a_m;
         let motors = control::motor_voltages(&self.config.motors, delta_a_cmd_m, self.nav.pulley_angles_rad());

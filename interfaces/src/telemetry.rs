@@ -16,6 +16,10 @@ pub enum FswMode {
     HeadingProfile,
     /// Constant asymmetric deflection after a start time (thesis 10.2.2 spiral).
     ConstantDeflection,
+    /// Lateral PD law on the nominal ground track (thesis 10.16).
+    LateralTrackHold,
+    /// Crab-and-intercept heading law on the nominal ground track, through the NDI loop.
+    CrabTrackHold,
 }
 
 /// Flight-software telemetry, one per tick.

@@ -23,6 +23,22 @@ pub struct PlantParams {
     pub sensors: SensorParams,
     /// Motors, pulleys and lines (thesis ch. 11, Table 11.1).
     pub actuators: crate::actuators::ActuatorParams,
+    /// How the wind acts on the vehicle. Default `aerodynamic`.
+    pub wind_application: WindApplication,
+}
+
+/// How the wind (drift and gust) acts on the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindApplication {
+    /// The wind enters the air-relative velocities of canopy and payload (9.34, 9.36):
+    /// the physical case. V_C is the velocity over ground.
+    #[default]
+    Aerodynamic,
+    /// The wind only advects the position (as in eq. 3.10; the thesis' §10.4 figures are
+    /// consistent with this): the aerodynamics see still air, V_C is air-relative and the
+    /// ground velocity is V_C + W.
+    Advective,
 }
 
 /// Geometry and mass (thesis Table 9.1, eq. 9.65–9.68).

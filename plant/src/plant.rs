@@ -295,6 +295,17 @@ impl Plant {
         self.last_wind_ned_mps
     }
 
+    /// [m/s] NED velocity of C over ground at the current state (V_C, plus the wind when
+    /// the wind is advective).
+    #[must_use]
+    pub fn ground_velocity_ned_mps(&self) -> Vector3<f64> {
+        if self.model.params().wind_application == crate::params::WindApplication::Advective {
+            self.state.velocity_ned_mps + self.last_wind_ned_mps
+        } else {
+            self.state.velocity_ned_mps
+        }
+    }
+
     fn wind_at(&self, t: f64, x: &State) -> (Vector3<f64>, Vector3<f64>) {
         let p = self.model.params();
         let h_dot = -x.velocity_ned_mps.z;
@@ -317,16 +328,35 @@ impl Plant {
             // Eq. 3.12: δa = δr − δl (see actuators.rs on 11.1–11.2).
             (deflection[RIGHT] - deflection[LEFT], 0.0)
         };
-        let inputs = EvalInputs {
-            delta_a_m,
-            delta_s_m,
-            wind_ned_mps: wind,
-            wind_rate_ned_mps2: wind_rate,
+        let advective = p.wind_application == crate::params::WindApplication::Advective;
+        let inputs = if advective {
+            EvalInputs {
+                delta_a_m,
+                delta_s_m,
+                ..EvalInputs::default()
+            }
+        } else {
+            EvalInputs {
+                delta_a_m,
+                delta_s_m,
+                wind_ned_mps: wind,
+                wind_rate_ned_mps2: wind_rate,
+            }
         };
         let (mut dx, mut diag) = self
             .model
             .derivatives(x, &inputs)
             .map_err(|error| PlantError::Model { time_s: t, error })?;
+        if advective {
+            // The wind carries the position (eq. 3.10); latitude/longitude follow the ground velocity.
+            let r_pos = p.environment.planet_radius_m + x.altitude_m();
+            let v = x.velocity_ned_mps + wind;
+            dx[0] = v.x;
+            dx[1] = v.y;
+            dx[2] = v.z;
+            dx[3] = v.x / r_pos;
+            dx[4] = v.y / (r_pos * x.latitude_rad.cos());
+        }
         if !act.ideal_actuators {
             let q_s = 0.5 * diag.density_kg_m3 * diag.airspeed_canopy_mps.powi(2) * p.geometry.canopy_area_m2;
             let t_p = rotation_g_to_body(&x.euler_canopy_rad);
@@ -445,7 +475,7 @@ impl Plant {
             longitude_deg: s.longitude_rad.to_degrees(),
             radius_m,
             position_planet_fixed_m: [radius_m * clat * clon, radius_m * clat * slon, radius_m * slat],
-            velocity_ned_mps: s.velocity_ned_mps.into(),
+            velocity_ned_mps: self.ground_velocity_ned_mps().into(),
             euler_canopy_deg: deg(&s.euler_canopy_rad),
             euler_payload_deg: deg(&s.euler_payload_rad),
             omega_canopy_body_dps: deg(&s.omega_canopy_body_radps),

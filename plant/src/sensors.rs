@@ -177,7 +177,7 @@ impl Sensors {
             };
             let rng = &mut self.nav_rng;
             let pos = noisy3(rng, s.position_ned_m, sp);
-            let vel = noisy3(rng, s.velocity_ned_mps, sv);
+            let vel = noisy3(rng, plant.ground_velocity_ned_mps(), sv);
             // The position error moves latitude/longitude consistently.
             let r = plant.model().params().environment.planet_radius_m + s.altitude_m();
             let dn = pos - s.position_ned_m;

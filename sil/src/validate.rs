@@ -215,6 +215,33 @@ pub fn motor_checks(s: &Summary, scenario: &'static str, thesis_power_w: f64) ->
     ]
 }
 
+/// Rows of thesis §10.4 for a lateral-wind scenario.
+#[must_use]
+pub fn wind_checks(s: &Summary, scenario: &'static str) -> Vec<Check> {
+    vec![
+        check(
+            "§10.4",
+            "touchdown offset from the track (thesis < 10)",
+            scenario,
+            0.0,
+            s.touchdown_lateral_m.map(f64::abs),
+            10.0,
+            "abs",
+            "m",
+        ),
+        check(
+            "Fig. 10.33/36",
+            "max lateral excursion (thesis ≈ 100–150)",
+            scenario,
+            125.0,
+            Some(s.max_lateral_excursion_m),
+            75.0,
+            "abs",
+            "m",
+        ),
+    ]
+}
+
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
     let fly = |name: &str| -> Result<Summary, ValidateError> {
@@ -235,6 +262,14 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
     checks.extend(spiral_checks(&fly("spiral_ideal")?));
     checks.extend(motor_checks(&fly("s_maneuver")?, "s_maneuver", 1.3));
     checks.extend(motor_checks(&fly("spiral")?, "spiral", 0.75));
+    for name in [
+        "steady_crosswind",
+        "blast_of_wind",
+        "steady_crosswind_physical",
+        "blast_of_wind_physical",
+    ] {
+        checks.extend(wind_checks(&fly(name)?, name));
+    }
     Ok(checks)
 }
 
@@ -263,7 +298,7 @@ impl std::error::Error for ValidateError {}
 pub fn format_table(checks: &[Check]) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:<10} {:<46} {:<16} {:>9} {:>11} {:>10} {:<5} {}\n",
+        "{:<13} {:<46} {:<26} {:>9} {:>11} {:>10} {:<5} {}\n",
         "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
     ));
     for c in checks {
@@ -273,7 +308,7 @@ pub fn format_table(checks: &[Check]) -> String {
             format!("±{}", c.tolerance)
         };
         s.push_str(&format!(
-            "{:<10} {:<46} {:<16} {:>9.3} {:>11.4} {:>10} {:<5} {}\n",
+            "{:<13} {:<46} {:<26} {:>9.3} {:>11.4} {:>10} {:<5} {}\n",
             c.figure,
             c.quantity,
             c.scenario,

@@ -23,6 +23,11 @@ pub enum GuidanceMode {
     HeadingProfile,
     /// δa = `constant_delta_a_m` from `constant_start_time_s` on (spiral, §10.2.2).
     ConstantDeflection,
+    /// Hold the nominal ground track against lateral wind with the PD law 10.16.
+    LateralTrackHold,
+    /// Hold the nominal ground track by a heading command fed to the NDI loop: crab into
+    /// the estimated cross wind, plus an intercept angle towards the track (our law).
+    CrabTrackHold,
 }
 
 /// One step of a heading profile: from `start_time_s` on, command `heading_deg`.
@@ -57,6 +62,18 @@ pub struct GuidanceParams {
     pub constant_delta_a_m: f32,
     /// [s] start of `constant_deflection`. Default 300, range [0, ∞).
     pub constant_start_time_s: f32,
+    /// [m/m] k1 of the lateral law 10.16 (δa per metre off track). Thesis 5e-5, range [0, 1].
+    pub lateral_position_gain: f32,
+    /// [m/(m/s)] k2 of 10.16 (δa per m/s of lateral velocity). Thesis 1e-2, range [0, 10].
+    pub lateral_velocity_gain: f32,
+    /// [deg] direction of the nominal ground track through the release point, from North.
+    /// Default 0, range [−360, 360].
+    pub track_heading_deg: f32,
+    /// [m] look-ahead distance of the crab law's intercept: intercept angle
+    /// −atan(y / L). Default 1000, range (0, 1e6].
+    pub crab_lookahead_m: f32,
+    /// [deg] largest intercept angle of the crab law. Default 30, range [0, 90].
+    pub crab_max_intercept_deg: f32,
 }
 
 impl Default for GuidanceParams {
@@ -69,6 +86,11 @@ impl Default for GuidanceParams {
             heading_profile: Vec::new(),
             constant_delta_a_m: 0.1,
             constant_start_time_s: 300.0,
+            lateral_position_gain: 5e-5,
+            lateral_velocity_gain: 1e-2,
+            track_heading_deg: 0.0,
+            crab_lookahead_m: 1000.0,
+            crab_max_intercept_deg: 30.0,
         }
     }
 }
@@ -101,6 +123,31 @@ impl GuidanceParams {
             t >= 0.0 && t.is_finite(),
             "[0, ∞)",
         )?;
+        let k = self.lateral_position_gain;
+        check(
+            "fsw.guidance.lateral_position_gain",
+            k,
+            (0.0..=1.0).contains(&k),
+            "[0, 1]",
+        )?;
+        let k = self.lateral_velocity_gain;
+        check(
+            "fsw.guidance.lateral_velocity_gain",
+            k,
+            (0.0..=10.0).contains(&k),
+            "[0, 10]",
+        )?;
+        let l = self.crab_lookahead_m;
+        check("fsw.guidance.crab_lookahead_m", l, l > 0.0 && l <= 1e6, "(0, 1e6]")?;
+        let a = self.crab_max_intercept_deg;
+        check(
+            "fsw.guidance.crab_max_intercept_deg",
+            a,
+            (0.0..=90.0).contains(&a),
+            "[0, 90]",
+        )?;
+        let h = self.track_heading_deg;
+        check("fsw.guidance.track_heading_deg", h, h.abs() <= 360.0, "[-360, 360]")?;
         let mut last = f32::NEG_INFINITY;
         for s in &self.heading_profile {
             check(
@@ -246,6 +293,41 @@ pub fn heading_command_rad(profile: &[HeadingStep], time_s: f32) -> Option<f32> 
         .map(|s| s.heading_deg.to_radians())
 }
 
+/// Lateral PD law, thesis 10.16: δa = −k1·(y − y_d) − k2·(v − v_d) with y, v the
+/// position and velocity of C across the nominal track (positive to its right) and
+/// y_d = v_d = 0. `pos`, `vel`: [North, East].
+#[must_use]
+pub fn lateral_pd(params: &GuidanceParams, pos: [f32; 2], vel: [f32; 2]) -> f32 {
+    let (s, c) = libm::sincosf(params.track_heading_deg.to_radians());
+    let y = -s * pos[0] + c * pos[1];
+    let v = -s * vel[0] + c * vel[1];
+    -params.lateral_position_gain * y - params.lateral_velocity_gain * v
+}
+
+/// Heading command of the crab law [rad, from North]: the track heading, plus the crab
+/// angle that cancels the estimated cross wind, plus an intercept towards the track.
+/// The wind is the ground velocity of C minus the canopy's air velocity (airspeed along
+/// the body x axis turned by ψ: the heading, α and β terms are second order here).
+#[must_use]
+pub fn crab_heading_rad(params: &GuidanceParams, x: &ModelState, pos: [f32; 2], vel: [f32; 2]) -> f32 {
+    let chi = params.track_heading_deg.to_radians();
+    let (s, c) = libm::sincosf(chi);
+    // Horizontal air velocity of P in NED from the body-axis air velocity.
+    let r = crate::model::rotation_g_to_body(&x.euler_canopy_rad);
+    let v_b = x.air_velocity_canopy_body_mps;
+    let v_air_n = r[(0, 0)] * v_b[0] + r[(1, 0)] * v_b[1] + r[(2, 0)] * v_b[2];
+    let v_air_e = r[(0, 1)] * v_b[0] + r[(1, 1)] * v_b[1] + r[(2, 1)] * v_b[2];
+    let air_h = libm::sqrtf(v_air_n * v_air_n + v_air_e * v_air_e).max(0.1);
+    let wind_n = vel[0] - v_air_n;
+    let wind_e = vel[1] - v_air_e;
+    let cross_wind = -s * wind_n + c * wind_e;
+    let crab = -libm::asinf((cross_wind / air_h).clamp(-0.95, 0.95));
+    let y = -s * pos[0] + c * pos[1];
+    let max = params.crab_max_intercept_deg.to_radians();
+    let intercept = (-libm::atanf(y / params.crab_lookahead_m)).clamp(-max, max);
+    chi + crab + intercept
+}
+
 /// The mode logic around the laws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guidance {
@@ -261,10 +343,52 @@ impl Guidance {
         }
     }
 
-    /// One tick. `state` is `None` until the vehicle state is known: zero is commanded.
+    /// One tick. `state` is `None` until the vehicle state is known, `track` until a
+    /// navigation fix has arrived ([North, East] position and velocity of C): zero is
+    /// commanded then.
     #[must_use]
-    pub fn step(&self, params: &GuidanceParams, time_s: f32, dt_s: f32, state: Option<&ModelState>) -> GuidanceOutput {
+    pub fn step(
+        &self,
+        params: &GuidanceParams,
+        time_s: f32,
+        dt_s: f32,
+        state: Option<&ModelState>,
+        track: Option<([f32; 2], [f32; 2])>,
+    ) -> GuidanceOutput {
         match params.mode {
+            GuidanceMode::CrabTrackHold => {
+                let (Some(x), Some((pos, vel))) = (state, track) else {
+                    return GuidanceOutput::NONE;
+                };
+                let psi_c = x.heading_continuous_rad
+                    + wrap_pi(crab_heading_rad(params, x, pos, vel) - x.heading_continuous_rad);
+                match self.ndi.step(x, psi_c, params, dt_s) {
+                    Some(o) => GuidanceOutput {
+                        delta_a_m: o.delta_a_m,
+                        delta_a_desired_m: o.delta_a_desired_m,
+                        heading_cmd_rad: psi_c,
+                        yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
+                        saturated: o.saturated,
+                    },
+                    None => GuidanceOutput {
+                        heading_cmd_rad: psi_c,
+                        ..GuidanceOutput::NONE
+                    },
+                }
+            }
+            GuidanceMode::LateralTrackHold => {
+                let Some((pos, vel)) = track else {
+                    return GuidanceOutput::NONE;
+                };
+                let d = lateral_pd(params, pos, vel);
+                let max = params.max_delta_a_m;
+                GuidanceOutput {
+                    delta_a_m: d.clamp(-max, max),
+                    delta_a_desired_m: d,
+                    saturated: d.abs() > max,
+                    ..GuidanceOutput::NONE
+                }
+            }
             GuidanceMode::Ballistic => GuidanceOutput::NONE,
             GuidanceMode::ConstantDeflection => {
                 if time_s >= params.constant_start_time_s {
