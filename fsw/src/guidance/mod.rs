@@ -343,6 +343,24 @@ impl Guidance {
         }
     }
 
+    /// The NDI law towards `psi_c`; zero deflection (command still reported) when the
+    /// model cannot be inverted.
+    fn fly_heading(&self, x: &ModelState, psi_c: f32, params: &GuidanceParams, dt_s: f32) -> GuidanceOutput {
+        match self.ndi.step(x, psi_c, params, dt_s) {
+            Some(o) => GuidanceOutput {
+                delta_a_m: o.delta_a_m,
+                delta_a_desired_m: o.delta_a_desired_m,
+                heading_cmd_rad: psi_c,
+                yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
+                saturated: o.saturated,
+            },
+            None => GuidanceOutput {
+                heading_cmd_rad: psi_c,
+                ..GuidanceOutput::NONE
+            },
+        }
+    }
+
     /// One tick. `state` is `None` until the vehicle state is known, `track` until a
     /// navigation fix has arrived ([North, East] position and velocity of C): zero is
     /// commanded then.
@@ -362,19 +380,7 @@ impl Guidance {
                 };
                 let psi_c = x.heading_continuous_rad
                     + wrap_pi(crab_heading_rad(params, x, pos, vel) - x.heading_continuous_rad);
-                match self.ndi.step(x, psi_c, params, dt_s) {
-                    Some(o) => GuidanceOutput {
-                        delta_a_m: o.delta_a_m,
-                        delta_a_desired_m: o.delta_a_desired_m,
-                        heading_cmd_rad: psi_c,
-                        yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
-                        saturated: o.saturated,
-                    },
-                    None => GuidanceOutput {
-                        heading_cmd_rad: psi_c,
-                        ..GuidanceOutput::NONE
-                    },
-                }
+                self.fly_heading(x, psi_c, params, dt_s)
             }
             GuidanceMode::LateralTrackHold => {
                 let Some((pos, vel)) = track else {
@@ -417,19 +423,7 @@ impl Guidance {
                         ..GuidanceOutput::NONE
                     };
                 };
-                match self.ndi.step(x, psi_c, params, dt_s) {
-                    Some(o) => GuidanceOutput {
-                        delta_a_m: o.delta_a_m,
-                        delta_a_desired_m: o.delta_a_desired_m,
-                        heading_cmd_rad: psi_c,
-                        yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
-                        saturated: o.saturated,
-                    },
-                    None => GuidanceOutput {
-                        heading_cmd_rad: psi_c,
-                        ..GuidanceOutput::NONE
-                    },
-                }
+                self.fly_heading(x, psi_c, params, dt_s)
             }
         }
     }
