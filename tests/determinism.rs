@@ -80,3 +80,22 @@ fn another_seed_gives_another_gust_realisation() {
     let rms = (rms_a / (3.0 * wa.len() as f64)).sqrt();
     assert!(rms > 0.2 && rms < 1.5, "gust rms {rms} m/s");
 }
+
+#[test]
+fn closed_loop_run_with_motors_and_wind_is_byte_identical() {
+    // blast_of_wind for its first 400 s: the wind switches on at 200 s, the PD law and
+    // the motor loops act; two runs with the same seed give the same bytes.
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = builtin("blast_of_wind");
+    sc.scenario.stop.max_time_s = 400.0;
+    let a = dir.path().join("a.mcap");
+    let b = dir.path().join("b.mcap");
+    let out = fly(&sc, 7, Some(&a));
+    let _ = fly(&sc, 7, Some(&b));
+    assert!(
+        out.summary.max_abs_delta_a_m > 0.05,
+        "the law must act: {}",
+        out.summary.max_abs_delta_a_m
+    );
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
+}

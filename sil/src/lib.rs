@@ -6,4 +6,5 @@ pub mod log;
 pub mod run;
 pub mod scenario;
 pub mod summary;
+pub mod timing;
 pub mod validate;

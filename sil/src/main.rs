@@ -46,6 +46,15 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Time the flight software's step on this host over a whole flight (median, p99, worst).
+    FswTiming {
+        /// Built-in scenario name or path.
+        #[arg(long, default_value = "blast_of_wind")]
+        scenario: String,
+        /// Seed of the run.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
     /// Show what a log holds: metadata, channels and message counts.
     Inspect {
         /// The MCAP log.
@@ -128,6 +137,12 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             } else {
                 ExitCode::FAILURE
             })
+        }
+        Command::FswTiming { scenario: name, seed } => {
+            let sc = scenario::load(&name).map_err(|e| e.to_string())?;
+            let t = sil::timing::time_fsw_steps(&sc, seed).map_err(|e| e.to_string())?;
+            println!("{}", serde_json::to_string_pretty(&t).map_err(|e| e.to_string())?);
+            Ok(ExitCode::SUCCESS)
         }
         Command::Inspect { log } => {
             let contents = sil::log::read_log(&log).map_err(|e| e.to_string())?;

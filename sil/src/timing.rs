@@ -1,0 +1,96 @@
+//! `sil fsw-timing`: how long one flight-software step takes on this host.
+//!
+//! Flies a scenario in one thread (plant, sensors, fsw in turn, no channels, no log) and
+//! times each `Fsw::step` with the host's monotonic clock. The clock only measures: the
+//! flight is the same as `sil run`'s (the frames are not encoded here, which the fsw does
+//! not see anyway: it steps on decoded inputs).
+
+use std::time::Instant;
+
+use fsw::{Fsw, InputAssembler};
+use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK};
+use interfaces::{BusMessage, Header, TickSync};
+use plant::{Plant, Sensors};
+
+use crate::run::RunError;
+use crate::scenario::LoadedScenario;
+
+/// Step-time statistics of one flight.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StepTiming {
+    /// Scenario flown.
+    pub scenario: String,
+    /// fsw ticks timed.
+    pub ticks: u64,
+    /// [µs] median step time.
+    pub median_us: f64,
+    /// [µs] 99th percentile.
+    pub p99_us: f64,
+    /// [µs] longest step.
+    pub worst_us: f64,
+    /// [µs] mean step time.
+    pub mean_us: f64,
+    /// Share of the tick period the median step takes.
+    pub median_load: f64,
+}
+
+/// Fly `scenario` with `seed` and time every fsw step.
+pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming, RunError> {
+    let sc = &scenario.scenario;
+    let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
+    let mut plant = Plant::new(&sc.plant, &sc.initial, seed, plant_dt)?;
+    let mut sensors = Sensors::new(&sc.plant.sensors, seed);
+    let mut fsw = Fsw::new(&sc.fsw).map_err(RunError::FswConfig)?;
+    let mut assembler = InputAssembler::new();
+    let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
+    let mut times_ns: Vec<u64> = Vec::with_capacity(max_ticks.min(2_000_000) as usize);
+    let mut msgs = Vec::with_capacity(8);
+    for tick in 0..max_ticks {
+        let time_us = tick * FSW_DT_US;
+        msgs.clear();
+        sensors.sample(tick, time_us, &plant, &mut msgs);
+        msgs.push(BusMessage::Tick(TickSync {
+            header: Header {
+                seq: tick as u32,
+                time_us,
+            },
+            tick,
+        }));
+        let mut out = None;
+        for m in &msgs {
+            if let Some(inputs) = assembler.push(m) {
+                let t0 = Instant::now();
+                let o = fsw.step(&inputs);
+                times_ns.push(t0.elapsed().as_nanos() as u64);
+                out = Some(o);
+            }
+        }
+        if let Some(o) = out {
+            plant.apply_command(&o.actuator);
+        }
+        let mut landed = false;
+        for _ in 0..PLANT_SUBSTEPS_PER_TICK {
+            if plant.step()? {
+                landed = true;
+                break;
+            }
+        }
+        if landed && sc.stop.stop_at_touchdown {
+            break;
+        }
+    }
+    let n = times_ns.len().max(1);
+    let mean = times_ns.iter().sum::<u64>() as f64 / n as f64;
+    times_ns.sort_unstable();
+    let pick = |q: f64| times_ns.get(((n - 1) as f64 * q) as usize).copied().unwrap_or(0) as f64 * 1e-3;
+    let median_us = pick(0.5);
+    Ok(StepTiming {
+        scenario: sc.meta.name.clone(),
+        ticks: times_ns.len() as u64,
+        median_us,
+        p99_us: pick(0.99),
+        worst_us: pick(1.0),
+        mean_us: mean * 1e-3,
+        median_load: median_us / (FSW_DT_US as f64),
+    })
+}
