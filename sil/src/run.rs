@@ -214,6 +214,35 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
 /// two cores, with or without the recorder thread).
 const POLL_TRIES: u32 = 2_000;
 
+/// The plant's messages of fsw tick `tick`, in bus order: the sensor samples due at t_k,
+/// then the tick boundary.
+pub(crate) fn plant_tick_messages(sensors: &mut Sensors, plant: &Plant, tick: u64, msgs: &mut Vec<BusMessage>) {
+    let time_us = tick * FSW_DT_US;
+    msgs.clear();
+    sensors.sample(tick, time_us, plant, msgs);
+    msgs.push(BusMessage::Tick(TickSync {
+        header: Header {
+            seq: tick as u32,
+            time_us,
+        },
+        tick,
+    }));
+}
+
+/// Integrate the plant over one fsw tick (`PLANT_SUBSTEPS_PER_TICK` fixed steps); `true`
+/// once it has touched down.
+pub(crate) fn advance_one_tick(plant: &mut Plant) -> Result<bool, RunError> {
+    if plant.touchdown().is_some() {
+        return Ok(true);
+    }
+    for _ in 0..PLANT_SUBSTEPS_PER_TICK {
+        if plant.step()? {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
     let mut buf = [0u8; MAX_FRAME_LEN];
     let frame = wire::encode(msg, &mut buf)?;
@@ -410,15 +439,7 @@ fn plant_thread(
         acc.add(&truth);
 
         // 1. Sensors due at t_k, then the tick boundary.
-        msgs.clear();
-        sensors.sample(tick, time_us, &plant, &mut msgs);
-        msgs.push(BusMessage::Tick(TickSync {
-            header: Header {
-                seq: tick as u32,
-                time_us,
-            },
-            tick,
-        }));
+        plant_tick_messages(&mut sensors, &plant, tick, &mut msgs);
         let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
         for m in &msgs {
             let start = bytes.len();
@@ -460,13 +481,7 @@ fn plant_thread(
         }
 
         // 3. Integrate to t_{k+1}.
-        let mut landed = plant.touchdown().is_some();
-        for _ in 0..PLANT_SUBSTEPS_PER_TICK {
-            if plant.step()? {
-                landed = true;
-                break;
-            }
-        }
+        let landed = advance_one_tick(&mut plant)?;
         tick += 1;
         if tick.is_multiple_of(RECORD_BATCH_TICKS) && recorder.flush().is_err() {
             // The recorder stopped on an error: stop flying; the error comes from its join.

@@ -9,10 +9,9 @@ use std::time::Instant;
 
 use fsw::{Fsw, InputAssembler};
 use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK};
-use interfaces::{BusMessage, Header, TickSync};
 use plant::{Plant, Sensors};
 
-use crate::run::RunError;
+use crate::run::{advance_one_tick, plant_tick_messages, RunError};
 use crate::scenario::LoadedScenario;
 
 /// Step-time statistics of one flight.
@@ -46,16 +45,7 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
     let mut times_ns: Vec<u64> = Vec::with_capacity(max_ticks.min(2_000_000) as usize);
     let mut msgs = Vec::with_capacity(8);
     for tick in 0..max_ticks {
-        let time_us = tick * FSW_DT_US;
-        msgs.clear();
-        sensors.sample(tick, time_us, &plant, &mut msgs);
-        msgs.push(BusMessage::Tick(TickSync {
-            header: Header {
-                seq: tick as u32,
-                time_us,
-            },
-            tick,
-        }));
+        plant_tick_messages(&mut sensors, &plant, tick, &mut msgs);
         let mut out = None;
         for m in &msgs {
             if let Some(inputs) = assembler.push(m) {
@@ -68,14 +58,7 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
         if let Some(o) = out {
             plant.apply_command(&o.actuator);
         }
-        let mut landed = false;
-        for _ in 0..PLANT_SUBSTEPS_PER_TICK {
-            if plant.step()? {
-                landed = true;
-                break;
-            }
-        }
-        if landed && sc.stop.stop_at_touchdown {
+        if advance_one_tick(&mut plant)? && sc.stop.stop_at_touchdown {
             break;
         }
     }
