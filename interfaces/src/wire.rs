@@ -474,12 +474,12 @@ const MAX_CONTENT_LEN: usize = MAX_FRAME_LEN - 1;
 /// extra `0x00`s to flush a receiver.
 ///
 /// ```
-/// use interfaces::wire::{encode, FrameSplitter, MAX_FRAME_LEN};
+/// use interfaces::wire::{encode, EncodeError, FrameSplitter, MAX_FRAME_LEN};
 /// use interfaces::{BusMessage, TickSync};
 ///
 /// let msg = BusMessage::Tick(TickSync::default());
 /// let mut buf = [0u8; MAX_FRAME_LEN];
-/// let frame = encode(&msg, &mut buf).unwrap();
+/// let frame = encode(&msg, &mut buf)?;
 /// let (first, second) = frame.split_at(3);
 ///
 /// let mut splitter = FrameSplitter::new();
@@ -487,6 +487,7 @@ const MAX_CONTENT_LEN: usize = MAX_FRAME_LEN - 1;
 /// let mut msgs = splitter.push(second);
 /// assert_eq!(msgs.next(), Some(Ok(msg)));
 /// assert_eq!(msgs.next(), None);
+/// # Ok::<(), EncodeError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct FrameSplitter {
