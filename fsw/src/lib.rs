@@ -13,8 +13,10 @@
 #![warn(missing_docs)]
 #![deny(clippy::panic, clippy::unwrap_used, clippy::expect_used)]
 
+pub mod attitude;
 pub mod config;
 pub mod control;
+pub mod estimation;
 pub mod guidance;
 pub mod ingest;
 pub mod model;

@@ -5,6 +5,7 @@
 pub mod log;
 pub mod run;
 pub mod scenario;
+pub mod series;
 pub mod summary;
 pub mod timing;
 pub mod validate;

@@ -27,6 +27,7 @@ use plant::{Plant, Sensors, Truth};
 use crate::log::{LogError, LogMetadata, LogWriter};
 use crate::scenario::LoadedScenario;
 use crate::summary::{Accumulator, Summary};
+use crate::series::{Channel, Series, SeriesRow, SERIES_RATE_HZ};
 
 /// How to run.
 #[derive(Debug, Clone)]
@@ -102,12 +103,15 @@ pub struct RunOutput {
     pub summary: Summary,
     /// Final truth sample.
     pub final_truth: Truth,
+    /// The run's time series at [`crate::series::SERIES_RATE_HZ`].
+    pub series: Series,
 }
 
 /// The plant thread's result.
 struct PlantEnd {
     summary_parts: PlantSummary,
     final_truth: Truth,
+    series: Series,
 }
 
 /// Ticks per batch handed from the plant thread to the recorder thread.
@@ -395,6 +399,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     Ok(RunOutput {
         summary,
         final_truth: end.final_truth,
+        series: end.series,
     })
 }
 
@@ -431,12 +436,15 @@ fn plant_thread(
     let (mut frames_to_fsw, mut frames_from_fsw, mut fsw_rejected) = (0u64, 0u64, 0u32);
     let mut framed: Vec<u8> = Vec::with_capacity(MAX_FRAME_LEN);
     let max_voltage_v = plant.model().params().actuators.max_supply_voltage_v;
+    let series_every = u64::from(FSW_RATE_HZ / SERIES_RATE_HZ);
+    let mut series = Series::default();
     let mut tick: u64 = 0;
     loop {
         let time_us = tick * FSW_DT_US;
         let time_s = time_us as f64 * 1e-6;
         let truth = plant.truth();
         acc.add(&truth);
+        let sample_series = tick.is_multiple_of(series_every);
 
         // 1. Sensors due at t_k, then the tick boundary.
         plant_tick_messages(&mut sensors, &plant, tick, &mut msgs);
@@ -462,6 +470,16 @@ fn plant_thread(
                 BusMessage::Telemetry(t) => {
                     fsw_rejected = t.messages_rejected;
                     acc.add_telemetry(t, &truth, max_voltage_v);
+                    if sample_series {
+                        let mut row = SeriesRow::empty(time_s);
+                        row.set(Channel::AltitudeM, truth.altitude_m);
+                        row.set(
+                            Channel::LateralOffsetM,
+                            acc.lateral_of(truth.position_ned_m[0], truth.position_ned_m[1]),
+                        );
+                        row.set(Channel::DeltaACmdM, f64::from(t.delta_a_cmd_m));
+                        series.rows.push(row);
+                    }
                 }
                 _ => {}
             }
@@ -507,6 +525,7 @@ fn plant_thread(
             sim_time_s: plant.time_s(),
         },
         final_truth,
+        series,
     })
 }
 
