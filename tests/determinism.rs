@@ -99,3 +99,42 @@ fn closed_loop_run_with_motors_and_wind_is_byte_identical() {
     );
     assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
 }
+
+#[test]
+fn one_thread_and_two_threads_give_the_same_log_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = builtin("blast_of_wind");
+    sc.scenario.stop.max_time_s = 260.0;
+    let threaded = dir.path().join("threaded.mcap");
+    let inline_log = dir.path().join("inline.mcap");
+    let a = fly(&sc, 7, Some(&threaded));
+    let b = sil::run::run(
+        &sc,
+        &sil::run::RunOptions {
+            seed: 7,
+            out: Some(inline_log.clone()),
+            progress: false,
+            single_thread: true,
+        },
+    )
+    .unwrap();
+    assert!(std::fs::read(&threaded).unwrap() == std::fs::read(&inline_log).unwrap());
+    let strip = |s: &sil::summary::Summary| sil::summary::Summary {
+        wall_time_s: 0.0,
+        ..s.clone()
+    };
+    assert_eq!(strip(&a.summary), strip(&b.summary));
+    let bits = |s: &sil::series::Series| -> Vec<u64> {
+        s.rows
+            .iter()
+            .flat_map(|r| std::iter::once(r.time_s).chain(r.values))
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert!(!a.series.rows.is_empty());
+    assert_eq!(bits(&a.series), bits(&b.series));
+    assert!(
+        a.summary.max_abs_delta_a_m > 0.05,
+        "the wind blast must have been flown"
+    );
+}

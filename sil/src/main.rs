@@ -105,6 +105,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     seed,
                     out: out.clone(),
                     progress: !quiet,
+                    single_thread: false,
                 },
             )
             .map_err(|e| e.to_string())?;

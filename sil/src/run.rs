@@ -26,8 +26,8 @@ use plant::{Plant, Sensors, Truth};
 
 use crate::log::{LogError, LogMetadata, LogWriter};
 use crate::scenario::LoadedScenario;
-use crate::summary::{Accumulator, Summary};
 use crate::series::{Channel, Series, SeriesRow, SERIES_RATE_HZ};
+use crate::summary::{Accumulator, Summary};
 
 /// How to run.
 #[derive(Debug, Clone)]
@@ -38,6 +38,10 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Show a progress bar on the terminal (hidden when stderr is not a terminal).
     pub progress: bool,
+    /// Alternate plant and fsw in the calling thread instead of two threads joined by
+    /// channels: the same frames in the same order, so the same log and summary. For
+    /// campaigns that run one flight per core.
+    pub single_thread: bool,
 }
 
 /// Why a run failed.
@@ -300,30 +304,25 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         bar: bar.clone(),
     };
 
-    let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
-    let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
-
-    let fsw_handle = thread::Builder::new()
-        .name("fsw".into())
-        .spawn(move || fsw_thread(fsw, &to_fsw_rx, &from_fsw_tx))
-        .map_err(|_| RunError::Thread("fsw"))?;
-    let plant_handle = thread::Builder::new()
-        .name("plant".into())
-        .spawn(move || {
-            plant_thread(
-                plant,
-                sensors,
-                max_ticks,
-                stop_at_touchdown,
-                recorder,
-                &to_fsw_tx,
-                &from_fsw_rx,
-            )
-        })
-        .map_err(|_| RunError::Thread("plant"))?;
-
-    let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
-    let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
+    let plant_side = PlantSide::new(plant, sensors, max_ticks, stop_at_touchdown, recorder);
+    let fsw_side = FswSide::new(fsw);
+    let (plant_result, fsw_result) = if options.single_thread {
+        (run_inline(plant_side, fsw_side), Ok(()))
+    } else {
+        let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
+        let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
+        let fsw_handle = thread::Builder::new()
+            .name("fsw".into())
+            .spawn(move || fsw_thread(fsw_side, &to_fsw_rx, &from_fsw_tx))
+            .map_err(|_| RunError::Thread("fsw"))?;
+        let plant_handle = thread::Builder::new()
+            .name("plant".into())
+            .spawn(move || plant_thread(plant_side, &to_fsw_tx, &from_fsw_rx))
+            .map_err(|_| RunError::Thread("plant"))?;
+        let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
+        let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
+        (plant_result, fsw_result)
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -420,139 +419,217 @@ fn progress_bar(enabled: bool, max_time_s: f64, name: &str) -> Option<indicatif:
     Some(bar)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn plant_thread(
-    mut plant: Plant,
-    mut sensors: Sensors,
+/// The plant's side of the lockstep: truth, sensors, the recorder and the summary
+/// statistics. [`PlantSide::outgoing`] gives the frames of tick k; [`PlantSide::incoming`]
+/// takes the fsw's reply, holds the command and integrates to t_{k+1}.
+struct PlantSide {
+    plant: Plant,
+    sensors: Sensors,
     max_ticks: u64,
     stop_at_touchdown: bool,
-    mut recorder: Recorder,
-    to_fsw: &Sender<Vec<u8>>,
-    from_fsw: &Receiver<Vec<u8>>,
-) -> Result<PlantEnd, RunError> {
-    let truth_every = u64::from(FSW_RATE_HZ / TRUTH_LOG_RATE_HZ);
-    let mut acc = Accumulator::default();
-    let mut msgs: Vec<BusMessage> = Vec::with_capacity(8);
-    let (mut frames_to_fsw, mut frames_from_fsw, mut fsw_rejected) = (0u64, 0u64, 0u32);
-    let mut framed: Vec<u8> = Vec::with_capacity(MAX_FRAME_LEN);
-    let max_voltage_v = plant.model().params().actuators.max_supply_voltage_v;
-    let series_every = u64::from(FSW_RATE_HZ / SERIES_RATE_HZ);
-    let mut series = Series::default();
-    let mut tick: u64 = 0;
-    loop {
-        let time_us = tick * FSW_DT_US;
-        let time_s = time_us as f64 * 1e-6;
-        let truth = plant.truth();
-        acc.add(&truth);
-        let sample_series = tick.is_multiple_of(series_every);
+    recorder: Recorder,
+    acc: Accumulator,
+    series: Series,
+    msgs: Vec<BusMessage>,
+    framed: Vec<u8>,
+    frames_to_fsw: u64,
+    frames_from_fsw: u64,
+    fsw_rejected: u32,
+    max_voltage_v: f64,
+    tick: u64,
+    truth: Truth,
+}
 
-        // 1. Sensors due at t_k, then the tick boundary.
-        plant_tick_messages(&mut sensors, &plant, tick, &mut msgs);
-        let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
-        for m in &msgs {
+impl PlantSide {
+    fn new(plant: Plant, sensors: Sensors, max_ticks: u64, stop_at_touchdown: bool, recorder: Recorder) -> Self {
+        let max_voltage_v = plant.model().params().actuators.max_supply_voltage_v;
+        let truth = plant.truth();
+        Self {
+            plant,
+            sensors,
+            max_ticks,
+            stop_at_touchdown,
+            recorder,
+            acc: Accumulator::default(),
+            series: Series::default(),
+            msgs: Vec::with_capacity(8),
+            framed: Vec::with_capacity(MAX_FRAME_LEN),
+            frames_to_fsw: 0,
+            frames_from_fsw: 0,
+            fsw_rejected: 0,
+            max_voltage_v,
+            tick: 0,
+            truth,
+        }
+    }
+
+    /// Step 1 of a tick: the sensors due at t_k and the tick boundary, as frames.
+    fn outgoing(&mut self) -> Result<Vec<u8>, RunError> {
+        self.truth = self.plant.truth();
+        self.acc.add(&self.truth);
+        plant_tick_messages(&mut self.sensors, &self.plant, self.tick, &mut self.msgs);
+        let mut bytes = Vec::with_capacity(self.msgs.len() * MAX_FRAME_LEN);
+        for m in &self.msgs {
             let start = bytes.len();
             encode_into(m, &mut bytes).map_err(RunError::Encode)?;
-            recorder.frame(m.topic(), m.header(), &bytes[start..]);
+            self.recorder.frame(m.topic(), m.header(), &bytes[start..]);
         }
-        frames_to_fsw += msgs.len() as u64;
-        if to_fsw.send(bytes).is_err() {
-            return Err(RunError::Thread("fsw"));
-        }
+        self.frames_to_fsw += self.msgs.len() as u64;
+        Ok(bytes)
+    }
 
-        // 2. The fsw's answer.
-        let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
+    /// Steps 2–3 of a tick: take the fsw's reply, hold its command, integrate to
+    /// t_{k+1}. Returns true when the flight is over.
+    fn incoming(&mut self, reply: &[u8]) -> Result<bool, RunError> {
+        let time_us = self.tick * FSW_DT_US;
+        let time_s = time_us as f64 * 1e-6;
+        let truth = self.truth;
+        let sample_series = self.tick.is_multiple_of(u64::from(FSW_RATE_HZ / SERIES_RATE_HZ));
         let mut command = None;
         for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
             let msg = wire::decode(frame).map_err(|error| RunError::BadFrame { time_s, error })?;
-            frames_from_fsw += 1;
+            self.frames_from_fsw += 1;
             match &msg {
                 BusMessage::Actuator(c) => command = Some(*c),
                 BusMessage::Telemetry(t) => {
-                    fsw_rejected = t.messages_rejected;
-                    acc.add_telemetry(t, &truth, max_voltage_v);
+                    self.fsw_rejected = t.messages_rejected;
+                    self.acc.add_telemetry(t, &truth, self.max_voltage_v);
                     if sample_series {
                         let mut row = SeriesRow::empty(time_s);
                         row.set(Channel::AltitudeM, truth.altitude_m);
                         row.set(
                             Channel::LateralOffsetM,
-                            acc.lateral_of(truth.position_ned_m[0], truth.position_ned_m[1]),
+                            self.acc.lateral_of(truth.position_ned_m[0], truth.position_ned_m[1]),
                         );
                         row.set(Channel::DeltaACmdM, f64::from(t.delta_a_cmd_m));
-                        series.rows.push(row);
+                        self.series.rows.push(row);
                     }
                 }
                 _ => {}
             }
-            if recorder.enabled() {
-                framed.clear();
-                framed.extend_from_slice(frame);
-                framed.push(0);
-                recorder.frame(msg.topic(), msg.header(), &framed);
+            if self.recorder.enabled() {
+                self.framed.clear();
+                self.framed.extend_from_slice(frame);
+                self.framed.push(0);
+                self.recorder.frame(msg.topic(), msg.header(), &self.framed);
             }
         }
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
-        plant.apply_command(&command);
+        self.plant.apply_command(&command);
 
-        if tick.is_multiple_of(truth_every) {
-            recorder.truth(time_us, &truth);
-            recorder.progress(&truth);
+        if self.tick.is_multiple_of(u64::from(FSW_RATE_HZ / TRUTH_LOG_RATE_HZ)) {
+            self.recorder.truth(time_us, &truth);
+            self.recorder.progress(&truth);
         }
 
-        // 3. Integrate to t_{k+1}.
-        let landed = advance_one_tick(&mut plant)?;
-        tick += 1;
-        if tick.is_multiple_of(RECORD_BATCH_TICKS) && recorder.flush().is_err() {
+        let landed = advance_one_tick(&mut self.plant)?;
+        self.tick += 1;
+        if self.tick.is_multiple_of(RECORD_BATCH_TICKS) && self.recorder.flush().is_err() {
             // The recorder stopped on an error: stop flying; the error comes from its join.
-            break;
+            return Ok(true);
         }
-        if (landed && stop_at_touchdown) || tick >= max_ticks {
+        Ok((landed && self.stop_at_touchdown) || self.tick >= self.max_ticks)
+    }
+
+    fn finish(mut self) -> PlantEnd {
+        let final_truth = self.plant.truth();
+        // The final (touchdown) state, so the log ends where the flight ended.
+        self.recorder
+            .truth((final_truth.time_s * 1e6).round() as u64, &final_truth);
+        // A failed hand-over means the recorder stopped on an error, reported at its join.
+        let _ = self.recorder.flush();
+        drop(self.recorder);
+        PlantEnd {
+            summary_parts: PlantSummary {
+                touchdown: self.plant.touchdown().copied(),
+                acc: self.acc,
+                frames_to_fsw: self.frames_to_fsw,
+                frames_from_fsw: self.frames_from_fsw,
+                fsw_rejected: self.fsw_rejected,
+                sim_time_s: self.plant.time_s(),
+            },
+            final_truth,
+            series: self.series,
+        }
+    }
+}
+
+fn plant_thread(
+    mut side: PlantSide,
+    to_fsw: &Sender<Vec<u8>>,
+    from_fsw: &Receiver<Vec<u8>>,
+) -> Result<PlantEnd, RunError> {
+    loop {
+        let bytes = side.outgoing()?;
+        if to_fsw.send(bytes).is_err() {
+            return Err(RunError::Thread("fsw"));
+        }
+        let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
+        if side.incoming(&reply)? {
             break;
         }
     }
-    let final_truth = plant.truth();
-    // The final (touchdown) state, so the log ends where the flight ended.
-    recorder.truth((final_truth.time_s * 1e6).round() as u64, &final_truth);
-    // A failed hand-over means the recorder stopped on an error, reported at its join.
-    let _ = recorder.flush();
-    drop(recorder);
-    Ok(PlantEnd {
-        summary_parts: PlantSummary {
-            touchdown: plant.touchdown().copied(),
-            acc,
-            frames_to_fsw,
-            frames_from_fsw,
-            fsw_rejected,
-            sim_time_s: plant.time_s(),
-        },
-        final_truth,
-        series,
-    })
+    Ok(side.finish())
 }
 
-fn fsw_thread(mut fsw: Fsw, from_plant: &Receiver<Vec<u8>>, to_plant: &Sender<Vec<u8>>) -> Result<(), RunError> {
-    let mut splitter = FrameSplitter::new();
-    let mut assembler = InputAssembler::new();
-    while let Ok(bytes) = recv_spin(from_plant) {
-        let mut reply = Vec::with_capacity(2 * 96);
-        let mut frames = splitter.push(&bytes);
+/// The flight software's side of the lockstep: frames in, one step per tick boundary,
+/// frames out.
+struct FswSide {
+    fsw: Fsw,
+    splitter: FrameSplitter,
+    assembler: InputAssembler,
+}
+
+impl FswSide {
+    fn new(fsw: Fsw) -> Self {
+        Self {
+            fsw,
+            splitter: FrameSplitter::new(),
+            assembler: InputAssembler::new(),
+        }
+    }
+
+    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
+        let mut reply = Vec::with_capacity(2 * MAX_FRAME_LEN);
+        let mut frames = self.splitter.push(bytes);
         while let Some(item) = frames.next_frame() {
             let Ok(frame) = item else {
-                assembler.reject_frame();
+                self.assembler.reject_frame();
                 continue;
             };
             let Ok(msg) = wire::decode(frame) else {
-                assembler.reject_frame();
+                self.assembler.reject_frame();
                 continue;
             };
-            if let Some(inputs) = assembler.push(&msg) {
-                let out = fsw.step(&inputs);
+            if let Some(inputs) = self.assembler.push(&msg) {
+                let out = self.fsw.step(&inputs);
                 encode_into(&BusMessage::Actuator(out.actuator), &mut reply).map_err(RunError::Encode)?;
                 encode_into(&BusMessage::Telemetry(out.telemetry), &mut reply).map_err(RunError::Encode)?;
             }
         }
+        Ok(reply)
+    }
+}
+
+fn fsw_thread(mut side: FswSide, from_plant: &Receiver<Vec<u8>>, to_plant: &Sender<Vec<u8>>) -> Result<(), RunError> {
+    while let Ok(bytes) = recv_spin(from_plant) {
+        let reply = side.handle(&bytes)?;
         if to_plant.send(reply).is_err() {
             break;
         }
     }
     Ok(())
+}
+
+/// Both sides in the calling thread, alternating: the same frames in the same order as
+/// the threaded run, so the same bytes and the same summary.
+fn run_inline(mut plant: PlantSide, mut fsw: FswSide) -> Result<PlantEnd, RunError> {
+    loop {
+        let bytes = plant.outgoing()?;
+        let reply = fsw.handle(&bytes)?;
+        if plant.incoming(&reply)? {
+            break;
+        }
+    }
+    Ok(plant.finish())
 }

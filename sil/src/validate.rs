@@ -252,6 +252,7 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
                 seed,
                 out: None,
                 progress,
+                single_thread: false,
             },
         )
         .map_err(ValidateError::Run)?

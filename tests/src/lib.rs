@@ -26,6 +26,7 @@ pub fn fly(sc: &LoadedScenario, seed: u64, out: Option<&Path>) -> RunOutput {
             seed,
             out: out.map(Path::to_path_buf),
             progress: false,
+            single_thread: false,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"))
