@@ -20,3 +20,19 @@ pub struct ActuatorCommand {
     /// Command is usable; an invalid command makes the plant hold zero deflection/voltage.
     pub valid: bool,
 }
+
+/// Payload attitude-control command for one fsw tick (thesis 12.55–12.57); the plant
+/// holds it until the next and realises it with its attitude actuator (an ideal torque,
+/// or reaction wheels within their torque and momentum limits).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PayloadTorqueCommand {
+    /// Header; `time_us` is the tick the command was computed for.
+    pub header: Header,
+    /// [N·m] payload body frame, control torque demanded on the payload.
+    pub torque_payload_body_nm: [f32; 3],
+    /// The law limited the demand to its torque bound this tick.
+    pub saturated: bool,
+    /// Command is usable; an invalid command (law off, attitude unknown) makes the plant
+    /// apply no control torque.
+    pub valid: bool,
+}

@@ -22,12 +22,12 @@ pub mod sensors;
 pub mod telemetry;
 pub mod wire;
 
-pub use commands::ActuatorCommand;
+pub use commands::{ActuatorCommand, PayloadTorqueCommand};
 pub use messages::{BusMessage, Header, TickSync, Topic};
 pub use nav::{AirData, NavFix};
-pub use sensors::{AttitudeSample, GyroSample, MotorTelemetry};
-pub use telemetry::{FswMode, FswTelemetry};
+pub use sensors::{AttitudeSample, GyroSample, MotorTelemetry, WheelTelemetry};
+pub use telemetry::{AtmosphereTelemetry, FswMode, FswTelemetry, NavTelemetry};
 
 /// Version of the message schema. Bump on any change of a message's fields or order;
 /// it is written into every log so a replay can refuse a log it cannot decode.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;

@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{ActuatorCommand, AirData, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix};
+use crate::{
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix,
+    NavTelemetry, PayloadTorqueCommand, WheelTelemetry,
+};
 
 /// Header carried by every message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -31,7 +34,8 @@ pub struct TickSync {
     pub tick: u64,
 }
 
-/// Every message that crosses the plant ↔ fsw boundary.
+/// Every message that crosses the plant ↔ fsw boundary. New variants go at the end, so
+/// the wire tags of the existing ones stay.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum BusMessage {
     /// plant → fsw: payload gyro.
@@ -50,6 +54,14 @@ pub enum BusMessage {
     Actuator(ActuatorCommand),
     /// fsw → ground: flight-software telemetry.
     Telemetry(FswTelemetry),
+    /// plant → fsw: reaction-wheel telemetry.
+    Wheels(WheelTelemetry),
+    /// fsw → plant: payload attitude-control torque.
+    PayloadTorque(PayloadTorqueCommand),
+    /// fsw → ground: navigation-filter telemetry.
+    Nav(NavTelemetry),
+    /// fsw → ground: atmosphere-estimation telemetry.
+    Atmosphere(AtmosphereTelemetry),
 }
 
 /// Topic of a message: its stable name in logs and its direction.
@@ -65,25 +77,37 @@ pub enum Topic {
     AirData,
     /// `/plant/motor`
     Motor,
+    /// `/plant/wheels`
+    Wheels,
     /// `/plant/tick`
     Tick,
     /// `/fsw/actuator`
     Actuator,
     /// `/fsw/telemetry`
     Telemetry,
+    /// `/fsw/payload_torque`
+    PayloadTorque,
+    /// `/fsw/nav`
+    Nav,
+    /// `/fsw/atmosphere`
+    Atmosphere,
 }
 
 impl Topic {
     /// All topics, in a fixed order.
-    pub const ALL: [Topic; 8] = [
+    pub const ALL: [Topic; 12] = [
         Topic::Gyro,
         Topic::Attitude,
         Topic::NavFix,
         Topic::AirData,
         Topic::Motor,
+        Topic::Wheels,
         Topic::Tick,
         Topic::Actuator,
         Topic::Telemetry,
+        Topic::PayloadTorque,
+        Topic::Nav,
+        Topic::Atmosphere,
     ];
 
     /// Stable log channel name.
@@ -95,9 +119,13 @@ impl Topic {
             Topic::NavFix => "/plant/nav_fix",
             Topic::AirData => "/plant/air_data",
             Topic::Motor => "/plant/motor",
+            Topic::Wheels => "/plant/wheels",
             Topic::Tick => "/plant/tick",
             Topic::Actuator => "/fsw/actuator",
             Topic::Telemetry => "/fsw/telemetry",
+            Topic::PayloadTorque => "/fsw/payload_torque",
+            Topic::Nav => "/fsw/nav",
+            Topic::Atmosphere => "/fsw/atmosphere",
         }
     }
 
@@ -110,9 +138,13 @@ impl Topic {
             Topic::NavFix => "interfaces::NavFix",
             Topic::AirData => "interfaces::AirData",
             Topic::Motor => "interfaces::MotorTelemetry",
+            Topic::Wheels => "interfaces::WheelTelemetry",
             Topic::Tick => "interfaces::TickSync",
             Topic::Actuator => "interfaces::ActuatorCommand",
             Topic::Telemetry => "interfaces::FswTelemetry",
+            Topic::PayloadTorque => "interfaces::PayloadTorqueCommand",
+            Topic::Nav => "interfaces::NavTelemetry",
+            Topic::Atmosphere => "interfaces::AtmosphereTelemetry",
         }
     }
 }
@@ -127,9 +159,13 @@ impl BusMessage {
             BusMessage::NavFix(_) => Topic::NavFix,
             BusMessage::AirData(_) => Topic::AirData,
             BusMessage::Motor(_) => Topic::Motor,
+            BusMessage::Wheels(_) => Topic::Wheels,
             BusMessage::Tick(_) => Topic::Tick,
             BusMessage::Actuator(_) => Topic::Actuator,
             BusMessage::Telemetry(_) => Topic::Telemetry,
+            BusMessage::PayloadTorque(_) => Topic::PayloadTorque,
+            BusMessage::Nav(_) => Topic::Nav,
+            BusMessage::Atmosphere(_) => Topic::Atmosphere,
         }
     }
 
@@ -142,9 +178,13 @@ impl BusMessage {
             BusMessage::NavFix(m) => &m.header,
             BusMessage::AirData(m) => &m.header,
             BusMessage::Motor(m) => &m.header,
+            BusMessage::Wheels(m) => &m.header,
             BusMessage::Tick(m) => &m.header,
             BusMessage::Actuator(m) => &m.header,
             BusMessage::Telemetry(m) => &m.header,
+            BusMessage::PayloadTorque(m) => &m.header,
+            BusMessage::Nav(m) => &m.header,
+            BusMessage::Atmosphere(m) => &m.header,
         }
     }
 }

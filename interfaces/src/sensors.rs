@@ -48,3 +48,16 @@ pub struct MotorTelemetry {
     /// Sample is usable (false when the plant has no motors in the loop).
     pub valid: bool,
 }
+
+/// Reaction-wheel telemetry (thesis §12.5), one entry per wheel along the payload body
+/// axes x, y, z.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct WheelTelemetry {
+    /// Header.
+    pub header: Header,
+    /// [N·m·s] angular momentum of each wheel about its spin axis (payload body x, y, z),
+    /// relative to the payload.
+    pub wheel_momentum_nms: [f32; 3],
+    /// Sample is usable (false when the plant flies no reaction wheels).
+    pub valid: bool,
+}

@@ -57,3 +57,49 @@ pub struct FswTelemetry {
     /// Ticks at which no navigation fix had arrived within its expected period.
     pub nav_fix_stale_ticks: u32,
 }
+
+/// Navigation-filter telemetry, one per tick: what the on-board filter believes and how
+/// sure it is (the SIL compares it with the truth: errors and NEES).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct NavTelemetry {
+    /// Header.
+    pub header: Header,
+    /// [m, m/s] covariance of the estimate x = [position NED of C; ground velocity NED of
+    /// C] (6 × 6, units m², m²/s, m²/s²), upper triangle row by row:
+    /// P00 P01 … P05 P11 … P55. Invalid: NaN.
+    pub position_velocity_covariance: [f32; 21],
+    /// [rad] 1-σ of the canopy heading estimate. Invalid: NaN.
+    pub heading_sigma_rad: f32,
+    /// [rad] payload Euler angles [φ, θ, ψ] estimate (3-2-1, G → payload). Invalid: NaN.
+    pub euler_payload_est_rad: [f32; 3],
+    /// [rad/s] payload body frame, low-pass-filtered gyro rate (thesis 12.25). Invalid: NaN.
+    pub omega_payload_filtered_radps: [f32; 3],
+    /// [rad/s] payload body frame, estimated gyro bias. Invalid: NaN (not estimated).
+    pub gyro_bias_est_radps: [f32; 3],
+    /// The filter is running on measurements (false: pass-through of the measurements,
+    /// the thesis' "every state known").
+    pub filtering: bool,
+}
+
+/// Atmosphere-estimation telemetry, one per tick (thesis ch. 13).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct AtmosphereTelemetry {
+    /// Header.
+    pub header: Header,
+    /// [m/s] NED wind by direct computation (13.2, 13.22–13.24), unfiltered. Invalid: NaN.
+    pub wind_raw_ned_mps: [f32; 3],
+    /// [m/s] NED wind after the 13.35 low-pass. Invalid: NaN.
+    pub wind_filtered_ned_mps: [f32; 3],
+    /// [m/s] predicted 1-σ error of the wind estimate (13.14), norm over the axes.
+    /// Invalid: NaN.
+    pub wind_predicted_error_mps: f32,
+    /// [m/s, km, km] fitted logistic wind profile 13.33 for the North then the East
+    /// component: [a1_N, a2_N, a3_N, a1_E, a2_E, a3_E]. Invalid: NaN (no fit yet).
+    pub wind_profile_fit: [f32; 6],
+    /// Profile re-fits done so far (13.1.4).
+    pub wind_profile_updates: u32,
+    /// [kg/m³] density estimate of the EKF (13.36–13.55). Invalid: NaN.
+    pub density_est_kg_m3: f32,
+    /// [kg/m³] 1-σ of the density estimate. Invalid: NaN.
+    pub density_sigma_kg_m3: f32,
+}

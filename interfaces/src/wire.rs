@@ -26,8 +26,8 @@ use core::fmt;
 use crc::{Crc, CRC_32_ISO_HDLC};
 
 use crate::{
-    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample, Header, MotorTelemetry,
-    NavFix, TickSync,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
+    Header, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, TickSync, WheelTelemetry,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -60,6 +60,10 @@ const MOTOR: usize = HEADER + 3 * 2 * F32 + BOOL;
 const TICK: usize = HEADER + VARINT_U64;
 const ACTUATOR: usize = HEADER + 2 * F32 + 2 * F32 + BOOL;
 const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + BOOL + 2 * F32 + 3 * VARINT_U32;
+const WHEELS: usize = HEADER + 3 * F32 + BOOL;
+const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
+const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL;
+const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 6 * F32 + VARINT_U32 + 2 * F32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -75,7 +79,21 @@ const fn max_of(sizes: &[usize]) -> usize {
 
 /// Largest postcard encoding of a [`BusMessage`] (worst case: every varint at its
 /// longest), in bytes.
-pub const MAX_MESSAGE_LEN: usize = TAG + max_of(&[GYRO, ATTITUDE, NAV_FIX, AIR_DATA, MOTOR, TICK, ACTUATOR, TELEMETRY]);
+pub const MAX_MESSAGE_LEN: usize = TAG
+    + max_of(&[
+        GYRO,
+        ATTITUDE,
+        NAV_FIX,
+        AIR_DATA,
+        MOTOR,
+        WHEELS,
+        TICK,
+        ACTUATOR,
+        TELEMETRY,
+        PAYLOAD_TORQUE,
+        NAV,
+        ATMOSPHERE,
+    ]);
 
 /// Length of the CRC-32 appended to the postcard body, in bytes.
 pub const CRC_LEN: usize = 4;
@@ -99,7 +117,7 @@ pub const MAX_FRAME_LEN: usize = cobs_max_encoded_len(MAX_BODY_LEN) + 1;
 pub const FRAME_OVERHEAD: usize = CRC_LEN + 1 + 1;
 
 const _: () = {
-    assert!(MAX_MESSAGE_LEN == 89);
+    assert!(MAX_MESSAGE_LEN == 141);
     assert!(MAX_FRAME_LEN == MAX_MESSAGE_LEN + FRAME_OVERHEAD);
     // One COBS block holds the whole body, so every frame has exactly FRAME_OVERHEAD.
     assert!(MAX_BODY_LEN <= 254);
@@ -235,6 +253,63 @@ fn wire_size_tripwire(msg: &BusMessage) {
             let _: (&f32, &f32, &f32, &bool) = (delta_a_desired_m, heading_cmd_rad, yaw_rate_cmd_radps, saturated);
             let _: &[f32; 2] = line_deflection_desired_m;
             let _: (&u32, &u32, &u32) = (messages_accepted, messages_rejected, nav_fix_stale_ticks);
+        }
+        BusMessage::Wheels(WheelTelemetry {
+            header: h,
+            wheel_momentum_nms,
+            valid,
+        }) => {
+            header(h);
+            let _: (&[f32; 3], &bool) = (wheel_momentum_nms, valid);
+        }
+        BusMessage::PayloadTorque(PayloadTorqueCommand {
+            header: h,
+            torque_payload_body_nm,
+            saturated,
+            valid,
+        }) => {
+            header(h);
+            let _: (&[f32; 3], &bool, &bool) = (torque_payload_body_nm, saturated, valid);
+        }
+        BusMessage::Nav(NavTelemetry {
+            header: h,
+            position_velocity_covariance,
+            heading_sigma_rad,
+            euler_payload_est_rad,
+            omega_payload_filtered_radps,
+            gyro_bias_est_radps,
+            filtering,
+        }) => {
+            header(h);
+            let _: (&[f32; 21], &f32, &[f32; 3], &[f32; 3], &[f32; 3], &bool) = (
+                position_velocity_covariance,
+                heading_sigma_rad,
+                euler_payload_est_rad,
+                omega_payload_filtered_radps,
+                gyro_bias_est_radps,
+                filtering,
+            );
+        }
+        BusMessage::Atmosphere(AtmosphereTelemetry {
+            header: h,
+            wind_raw_ned_mps,
+            wind_filtered_ned_mps,
+            wind_predicted_error_mps,
+            wind_profile_fit,
+            wind_profile_updates,
+            density_est_kg_m3,
+            density_sigma_kg_m3,
+        }) => {
+            header(h);
+            let _: (&[f32; 3], &[f32; 3], &f32, &[f32; 6], &u32, &f32, &f32) = (
+                wind_raw_ned_mps,
+                wind_filtered_ned_mps,
+                wind_predicted_error_mps,
+                wind_profile_fit,
+                wind_profile_updates,
+                density_est_kg_m3,
+                density_sigma_kg_m3,
+            );
         }
     }
 }

@@ -7,8 +7,8 @@ use interfaces::wire::{
     decode, encode, DecodeError, EncodeError, FrameSplitter, CRC_LEN, FRAME_OVERHEAD, MAX_FRAME_LEN, MAX_MESSAGE_LEN,
 };
 use interfaces::{
-    ActuatorCommand, AirData, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample, Header, MotorTelemetry,
-    NavFix, TickSync, Topic,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
+    Header, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, TickSync, Topic, WheelTelemetry,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -193,6 +193,36 @@ fn samples() -> Vec<BusMessage> {
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
         }),
+        BusMessage::Wheels(WheelTelemetry {
+            header: h(7, 70_000),
+            wheel_momentum_nms: [1.5, -100.0, 0.0],
+            valid: true,
+        }),
+        BusMessage::PayloadTorque(PayloadTorqueCommand {
+            header: h(8, 80_000),
+            torque_payload_body_nm: [-36.0, 0.25, f32::MIN_POSITIVE],
+            saturated: true,
+            valid: false,
+        }),
+        BusMessage::Nav(NavTelemetry {
+            header: h(9, 90_000),
+            position_velocity_covariance: core::array::from_fn(|i| i as f32 * 0.5 - 3.0),
+            heading_sigma_rad: 0.017,
+            euler_payload_est_rad: [0.01, -0.0366, 3.1],
+            omega_payload_filtered_radps: [1e-3, -2e-3, -0.0],
+            gyro_bias_est_radps: [4.85e-6; 3],
+            filtering: true,
+        }),
+        BusMessage::Atmosphere(AtmosphereTelemetry {
+            header: h(10, 100_000),
+            wind_raw_ned_mps: [0.5, 12.0, -0.1],
+            wind_filtered_ned_mps: [0.4, 11.9, 0.0],
+            wind_predicted_error_mps: 0.35,
+            wind_profile_fit: [0.0, 38.0, 11.0, 25.0, 38.0, 11.0],
+            wind_profile_updates: 6,
+            density_est_kg_m3: 0.21,
+            density_sigma_kg_m3: 0.01,
+        }),
     ]
 }
 
@@ -268,6 +298,36 @@ fn worst_cases() -> Vec<BusMessage> {
             messages_rejected: u32::MAX,
             nav_fix_stale_ticks: u32::MAX,
         }),
+        BusMessage::Wheels(WheelTelemetry {
+            header: hd,
+            wheel_momentum_nms: [f; 3],
+            valid: true,
+        }),
+        BusMessage::PayloadTorque(PayloadTorqueCommand {
+            header: hd,
+            torque_payload_body_nm: [f; 3],
+            saturated: true,
+            valid: true,
+        }),
+        BusMessage::Nav(NavTelemetry {
+            header: hd,
+            position_velocity_covariance: [f; 21],
+            heading_sigma_rad: f,
+            euler_payload_est_rad: [f; 3],
+            omega_payload_filtered_radps: [f; 3],
+            gyro_bias_est_radps: [f; 3],
+            filtering: true,
+        }),
+        BusMessage::Atmosphere(AtmosphereTelemetry {
+            header: hd,
+            wind_raw_ned_mps: [f; 3],
+            wind_filtered_ned_mps: [f; 3],
+            wind_predicted_error_mps: f,
+            wind_profile_fit: [f; 6],
+            wind_profile_updates: u32::MAX,
+            density_est_kg_m3: f,
+            density_sigma_kg_m3: f,
+        }),
     ]
 }
 
@@ -288,6 +348,10 @@ fn stream_of(n: usize) -> (Vec<BusMessage>, Vec<u8>) {
             BusMessage::Tick(x) => x.header.seq = seq,
             BusMessage::Actuator(x) => x.header.seq = seq,
             BusMessage::Telemetry(x) => x.header.seq = seq,
+            BusMessage::Wheels(x) => x.header.seq = seq,
+            BusMessage::PayloadTorque(x) => x.header.seq = seq,
+            BusMessage::Nav(x) => x.header.seq = seq,
+            BusMessage::Atmosphere(x) => x.header.seq = seq,
         }
         stream.extend_from_slice(&frame_of(&m));
         msgs.push(m);
@@ -421,6 +485,10 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Tick, 1 + 15 + 10),
         (Topic::Actuator, 1 + 15 + 16 + 1),
         (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 8 + 15),
+        (Topic::Wheels, 1 + 15 + 12 + 1),
+        (Topic::PayloadTorque, 1 + 15 + 12 + 2),
+        (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1),
+        (Topic::Atmosphere, 1 + 15 + 24 + 4 + 24 + 5 + 8),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {
@@ -432,9 +500,9 @@ fn max_frame_len_bound_holds_and_is_tight() {
         assert!(frame_len <= MAX_FRAME_LEN, "{topic:?}: {frame_len} > {MAX_FRAME_LEN}");
         longest = longest.max(frame_len);
     }
-    assert_eq!(MAX_MESSAGE_LEN, 89);
+    assert_eq!(MAX_MESSAGE_LEN, 141);
     assert_eq!(FRAME_OVERHEAD, 6);
-    assert_eq!(MAX_FRAME_LEN, 95);
+    assert_eq!(MAX_FRAME_LEN, 147);
     assert_eq!(longest, MAX_FRAME_LEN, "bound is tight");
     // Ordinary samples never exceed the bound either.
     for msg in samples() {
@@ -646,7 +714,7 @@ fn decode_error_kinds() {
 #[test]
 fn error_display_is_human_readable() {
     assert_eq!(DecodeError::Empty.to_string(), "empty frame");
-    assert!(DecodeError::TooLong.to_string().contains("95 bytes"));
+    assert!(DecodeError::TooLong.to_string().contains("147 bytes"));
     assert!(DecodeError::Cobs.to_string().contains("COBS"));
     assert!(DecodeError::TooShort.to_string().contains("CRC"));
     assert_eq!(
@@ -659,8 +727,8 @@ fn error_display_is_human_readable() {
     );
     assert!(DecodeError::Postcard.to_string().contains("postcard"));
     assert!(DecodeError::TrailingBytes.to_string().contains("left over"));
-    assert!(EncodeError::BufferTooSmall.to_string().contains("95 bytes"));
-    assert!(EncodeError::Postcard.to_string().contains("89 bytes"));
+    assert!(EncodeError::BufferTooSmall.to_string().contains("147 bytes"));
+    assert!(EncodeError::Postcard.to_string().contains("141 bytes"));
     // Usable as std errors.
     let _: Box<dyn std::error::Error> = Box::new(DecodeError::Cobs);
     let _: Box<dyn std::error::Error> = Box::new(EncodeError::BufferTooSmall);
