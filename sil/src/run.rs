@@ -27,7 +27,7 @@ use plant::{Plant, Sensors, Truth};
 use crate::log::{LogError, LogMetadata, LogWriter};
 use crate::scenario::LoadedScenario;
 use crate::series::{Channel, Series, SeriesRow, SERIES_RATE_HZ};
-use crate::summary::{Accumulator, Summary};
+use crate::summary::{Accumulator, EstimationStats, Summary};
 
 /// How to run.
 #[derive(Debug, Clone)]
@@ -196,6 +196,7 @@ fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWri
 struct PlantSummary {
     touchdown: Option<plant::Touchdown>,
     acc: Accumulator,
+    est: EstimationStats,
     frames_to_fsw: u64,
     frames_from_fsw: u64,
     fsw_rejected: u32,
@@ -381,6 +382,17 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         voltage_sign_changes: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).0,
         voltage_saturated_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).1,
         settled_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).2,
+        nav_position_error_max_m: p.est.nav_error_max().0,
+        nav_velocity_error_max_mps: p.est.nav_error_max().1,
+        nav_heading_error_max_deg: p.est.nav_error_max().2,
+        nav_nees_mean: p.est.nees().0,
+        nav_nees_inside_95_fraction: p.est.nees().1,
+        wind_error_mean_mps: p.est.wind().0,
+        wind_error_max_mps: p.est.wind().1,
+        wind_error_predicted_mean_mps: p.est.wind().2,
+        wind_prediction_error_max_pct: p.est.wind_prediction_error_max_pct(),
+        density_error_early_pct: p.est.density_errors_pct(p.sim_time_s).0,
+        density_error_final_pct: p.est.density_errors_pct(p.sim_time_s).1,
         frames_to_fsw: p.frames_to_fsw,
         frames_from_fsw: p.frames_from_fsw,
         fsw_messages_rejected: p.fsw_rejected,
@@ -429,6 +441,7 @@ struct PlantSide {
     stop_at_touchdown: bool,
     recorder: Recorder,
     acc: Accumulator,
+    est: EstimationStats,
     series: Series,
     msgs: Vec<BusMessage>,
     framed: Vec<u8>,
@@ -451,6 +464,7 @@ impl PlantSide {
             stop_at_touchdown,
             recorder,
             acc: Accumulator::default(),
+            est: EstimationStats::default(),
             series: Series::default(),
             msgs: Vec::with_capacity(8),
             framed: Vec::with_capacity(MAX_FRAME_LEN),
@@ -486,24 +500,18 @@ impl PlantSide {
         let truth = self.truth;
         let sample_series = self.tick.is_multiple_of(u64::from(FSW_RATE_HZ / SERIES_RATE_HZ));
         let mut command = None;
+        let (mut telemetry, mut nav, mut atmosphere) = (None, None, None);
         for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
             let msg = wire::decode(frame).map_err(|error| RunError::BadFrame { time_s, error })?;
             self.frames_from_fsw += 1;
             match &msg {
                 BusMessage::Actuator(c) => command = Some(*c),
+                BusMessage::Nav(n) => nav = Some(*n),
+                BusMessage::Atmosphere(a) => atmosphere = Some(*a),
                 BusMessage::Telemetry(t) => {
+                    telemetry = Some(*t);
                     self.fsw_rejected = t.messages_rejected;
                     self.acc.add_telemetry(t, &truth, self.max_voltage_v);
-                    if sample_series {
-                        let mut row = SeriesRow::empty(time_s);
-                        row.set(Channel::AltitudeM, truth.altitude_m);
-                        row.set(
-                            Channel::LateralOffsetM,
-                            self.acc.lateral_of(truth.position_ned_m[0], truth.position_ned_m[1]),
-                        );
-                        row.set(Channel::DeltaACmdM, f64::from(t.delta_a_cmd_m));
-                        self.series.rows.push(row);
-                    }
                 }
                 _ => {}
             }
@@ -512,6 +520,27 @@ impl PlantSide {
                 self.framed.extend_from_slice(frame);
                 self.framed.push(0);
                 self.recorder.frame(msg.topic(), msg.header(), &self.framed);
+            }
+        }
+        if let Some(t) = &telemetry {
+            self.est.add(t, nav.as_ref(), atmosphere.as_ref(), &truth);
+            if sample_series {
+                let e = &self.est.last;
+                let mut row = SeriesRow::empty(time_s);
+                row.set(Channel::AltitudeM, truth.altitude_m);
+                row.set(
+                    Channel::LateralOffsetM,
+                    self.acc.lateral_of(truth.position_ned_m[0], truth.position_ned_m[1]),
+                );
+                row.set(Channel::DeltaACmdM, f64::from(t.delta_a_cmd_m));
+                row.set(Channel::NavPositionErrorM, e.nav_position_error_m);
+                row.set(Channel::NavVelocityErrorMps, e.nav_velocity_error_mps);
+                row.set(Channel::NavHeadingErrorDeg, e.nav_heading_error_deg);
+                row.set(Channel::WindErrorMps, e.wind_error_mps);
+                row.set(Channel::WindErrorPredictedMps, e.wind_error_predicted_mps);
+                row.set(Channel::WindPredictionErrorPct, e.wind_prediction_error_pct);
+                row.set(Channel::DensityErrorPct, e.density_error_pct);
+                self.series.rows.push(row);
             }
         }
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
@@ -543,6 +572,7 @@ impl PlantSide {
             summary_parts: PlantSummary {
                 touchdown: self.plant.touchdown().copied(),
                 acc: self.acc,
+                est: self.est,
                 frames_to_fsw: self.frames_to_fsw,
                 frames_from_fsw: self.frames_from_fsw,
                 fsw_rejected: self.fsw_rejected,

@@ -75,6 +75,30 @@ pub struct Summary {
     pub voltage_saturated_time_s: f64,
     /// [s] time counted as settled for the two voltage figures.
     pub settled_time_s: f64,
+    /// [m] largest |position error| of the on-board estimate of C.
+    pub nav_position_error_max_m: Option<f64>,
+    /// [m/s] largest |ground-velocity error| of the on-board estimate.
+    pub nav_velocity_error_max_mps: Option<f64>,
+    /// [deg] largest |canopy heading error| of the on-board estimate.
+    pub nav_heading_error_max_deg: Option<f64>,
+    /// Mean normalised estimation error squared of [position; velocity] (6 states; null
+    /// when the navigation filter is not running).
+    pub nav_nees_mean: Option<f64>,
+    /// Share of ticks whose NEES lies inside the two-sided 95 % chi-square(6) bounds.
+    pub nav_nees_inside_95_fraction: Option<f64>,
+    /// [m/s] mean over time of |wind estimate (13.22–13.24) − true wind| (13.28).
+    pub wind_error_mean_mps: Option<f64>,
+    /// [m/s] largest |wind estimate − true wind|.
+    pub wind_error_max_mps: Option<f64>,
+    /// [m/s] mean over time of the predicted wind error (13.14) computed on board.
+    pub wind_error_predicted_mean_mps: Option<f64>,
+    /// [%] largest error of the forward-predicted horizontal wind (13.33 fit) against
+    /// the true wind at the current altitude, after the first fit.
+    pub wind_prediction_error_max_pct: Option<f64>,
+    /// [%] mean |density error| of the EKF over 100–1000 s.
+    pub density_error_early_pct: Option<f64>,
+    /// [%] mean |density error| over the last 1000 s of the flight.
+    pub density_error_final_pct: Option<f64>,
     /// Frames sent plant → fsw.
     pub frames_to_fsw: u64,
     /// Frames sent fsw → plant.
@@ -321,5 +345,321 @@ impl Accumulator {
     #[must_use]
     pub fn extremes(&self) -> (f64, f64, f64) {
         (self.max_abs_east_m, self.max_abs_roll_deg, self.max_abs_yaw_deg)
+    }
+}
+
+/// Chi-square(6) two-sided 95 % bounds of the NEES of a 6-state estimate, one sample.
+pub const NEES_6_BOUNDS_95: (f64, f64) = (1.237_344, 14.449_375);
+
+/// [s] attitude figures (camera pointing, payload rates, control torque) are counted
+/// from this time on: the first seconds acquire θ_d from the level release attitude.
+pub const ATTITUDE_SETTLE_S: f64 = 20.0;
+
+/// Density-error windows (issue 4): early = mean |error| over [100, 1000] s; final =
+/// mean over the last 1000 s of the flight.
+pub const DENSITY_EARLY_WINDOW_S: (f64, f64) = (100.0, 1000.0);
+/// [s] length of the final density-error window.
+pub const DENSITY_FINAL_WINDOW_S: f64 = 1000.0;
+
+/// Running statistics of the on-board estimation, against the truth, once per tick.
+#[derive(Debug, Clone, Default)]
+pub struct EstimationStats {
+    nav_position_error_max_m: Option<f64>,
+    nav_velocity_error_max_mps: Option<f64>,
+    nav_heading_error_max_deg: Option<f64>,
+    nees_sum: f64,
+    nees_samples: u64,
+    nees_inside: u64,
+    wind_error_sum: f64,
+    wind_error_predicted_sum: f64,
+    wind_samples: u64,
+    wind_error_max_mps: Option<f64>,
+    wind_prediction_error_max_pct: Option<f64>,
+    /// (time [s], |density error| [%]) at every tick with an estimate.
+    density_errors: Vec<(f64, f64)>,
+    /// The last tick's values (NaN where not available), for the run's series.
+    pub last: EstimationSample,
+}
+
+/// One tick's estimation errors (NaN where not available).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimationSample {
+    /// [m] |position error|.
+    pub nav_position_error_m: f64,
+    /// [m/s] |velocity error|.
+    pub nav_velocity_error_mps: f64,
+    /// [deg] |heading error|.
+    pub nav_heading_error_deg: f64,
+    /// [m/s] |wind error| (raw estimate).
+    pub wind_error_mps: f64,
+    /// [m/s] predicted wind error (13.14).
+    pub wind_error_predicted_mps: f64,
+    /// [%] forward-prediction error of the horizontal wind.
+    pub wind_prediction_error_pct: f64,
+    /// [%] |density error|.
+    pub density_error_pct: f64,
+}
+
+impl Default for EstimationSample {
+    fn default() -> Self {
+        Self {
+            nav_position_error_m: f64::NAN,
+            nav_velocity_error_mps: f64::NAN,
+            nav_heading_error_deg: f64::NAN,
+            wind_error_mps: f64::NAN,
+            wind_error_predicted_mps: f64::NAN,
+            wind_prediction_error_pct: f64::NAN,
+            density_error_pct: f64::NAN,
+        }
+    }
+}
+
+fn max_opt(m: &mut Option<f64>, v: f64) {
+    if v.is_finite() {
+        *m = Some(m.map_or(v, |x| x.max(v)));
+    }
+}
+
+/// Logistic wind profile 13.33 with a2, a3 in km and h in m: a1 / (1 + e^((a2 − h)/a3)).
+#[must_use]
+pub fn logistic_wind_mps(a1_mps: f64, a2_km: f64, a3_km: f64, altitude_m: f64) -> f64 {
+    a1_mps / (1.0 + ((a2_km - altitude_m * 1e-3) / a3_km).exp())
+}
+
+/// NEES eᵀP⁻¹e of a 6-vector against a covariance given as its upper triangle (row by
+/// row); `None` when P is not positive definite or holds NaN.
+#[must_use]
+pub fn nees6(error: &[f64; 6], upper: &[f32; 21]) -> Option<f64> {
+    let mut p = [[0.0f64; 6]; 6];
+    let mut k = 0;
+    for i in 0..6 {
+        for j in i..6 {
+            let v = f64::from(upper[k]);
+            p[i][j] = v;
+            p[j][i] = v;
+            k += 1;
+        }
+    }
+    // Cholesky P = L·Lᵀ, then NEES = |L⁻¹e|².
+    let mut l = [[0.0f64; 6]; 6];
+    for i in 0..6 {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|m| l[i][m] * l[j][m]).sum();
+            if i == j {
+                let d = p[i][i] - s;
+                if !(d > 0.0) {
+                    return None;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (p[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0f64; 6];
+    for i in 0..6 {
+        let s: f64 = (0..i).map(|m| l[i][m] * y[m]).sum();
+        y[i] = (error[i] - s) / l[i][i];
+    }
+    let v: f64 = y.iter().map(|x| x * x).sum();
+    v.is_finite().then_some(v)
+}
+
+impl EstimationStats {
+    /// Take one tick: the fsw telemetry, nav and atmosphere telemetry of the tick and the
+    /// truth at the same instant.
+    pub fn add(
+        &mut self,
+        t: &interfaces::FswTelemetry,
+        nav: Option<&interfaces::NavTelemetry>,
+        atm: Option<&interfaces::AtmosphereTelemetry>,
+        truth: &plant::Truth,
+    ) {
+        let mut e = [0.0f64; 6];
+        for i in 0..3 {
+            e[i] = f64::from(t.position_ned_m[i]) - truth.position_ned_m[i];
+            e[i + 3] = f64::from(t.velocity_ned_mps[i]) - truth.velocity_ned_mps[i];
+        }
+        let pos_err = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+        let vel_err = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
+        max_opt(&mut self.nav_position_error_max_m, pos_err);
+        max_opt(&mut self.nav_velocity_error_max_mps, vel_err);
+        let heading_err = crate::summary::wrap_deg(f64::from(t.heading_rad).to_degrees() - truth.euler_canopy_deg[2]);
+        max_opt(&mut self.nav_heading_error_max_deg, heading_err.abs());
+        self.last = EstimationSample {
+            nav_position_error_m: pos_err,
+            nav_velocity_error_mps: vel_err,
+            nav_heading_error_deg: heading_err.abs(),
+            ..EstimationSample::default()
+        };
+        if let Some(n) = nav.filter(|n| n.filtering) {
+            if let Some(v) = nees6(&e, &n.position_velocity_covariance) {
+                self.nees_sum += v;
+                self.nees_samples += 1;
+                if v >= NEES_6_BOUNDS_95.0 && v <= NEES_6_BOUNDS_95.1 {
+                    self.nees_inside += 1;
+                }
+            }
+        }
+        let Some(a) = atm else { return };
+        let w = truth.wind_ned_mps;
+        let raw = a.wind_raw_ned_mps.map(f64::from);
+        let err = ((raw[0] - w[0]).powi(2) + (raw[1] - w[1]).powi(2) + (raw[2] - w[2]).powi(2)).sqrt();
+        let predicted = f64::from(a.wind_predicted_error_mps);
+        if err.is_finite() && predicted.is_finite() {
+            self.wind_error_sum += err;
+            self.wind_error_predicted_sum += predicted;
+            self.wind_samples += 1;
+            max_opt(&mut self.wind_error_max_mps, err);
+            self.last.wind_error_mps = err;
+            self.last.wind_error_predicted_mps = predicted;
+        }
+        if a.wind_profile_updates > 0 {
+            let f = a.wind_profile_fit.map(f64::from);
+            let h = truth.altitude_m;
+            let pred = [
+                logistic_wind_mps(f[0], f[1], f[2], h),
+                logistic_wind_mps(f[3], f[4], f[5], h),
+            ];
+            let true_h = w[0].hypot(w[1]);
+            if true_h > 0.5 {
+                let pct = 100.0 * (pred[0] - w[0]).hypot(pred[1] - w[1]) / true_h;
+                max_opt(&mut self.wind_prediction_error_max_pct, pct);
+                self.last.wind_prediction_error_pct = pct;
+            }
+        }
+        let rho = f64::from(a.density_est_kg_m3);
+        if rho.is_finite() && truth.density_kg_m3 > 0.0 {
+            let pct = 100.0 * (rho - truth.density_kg_m3).abs() / truth.density_kg_m3;
+            self.density_errors.push((truth.time_s, pct));
+            self.last.density_error_pct = pct;
+        }
+    }
+
+    /// [m, m/s, deg] largest position, velocity and heading estimate errors.
+    #[must_use]
+    pub fn nav_error_max(&self) -> (Option<f64>, Option<f64>, Option<f64>) {
+        (
+            self.nav_position_error_max_m,
+            self.nav_velocity_error_max_mps,
+            self.nav_heading_error_max_deg,
+        )
+    }
+
+    /// (mean NEES, share of samples inside [`NEES_6_BOUNDS_95`]); `None` without a filter.
+    #[must_use]
+    pub fn nees(&self) -> (Option<f64>, Option<f64>) {
+        if self.nees_samples == 0 {
+            return (None, None);
+        }
+        let n = self.nees_samples as f64;
+        (Some(self.nees_sum / n), Some(self.nees_inside as f64 / n))
+    }
+
+    /// [m/s] (mean error, max error, mean predicted error) of the raw wind estimate.
+    #[must_use]
+    pub fn wind(&self) -> (Option<f64>, Option<f64>, Option<f64>) {
+        if self.wind_samples == 0 {
+            return (None, None, None);
+        }
+        let n = self.wind_samples as f64;
+        (
+            Some(self.wind_error_sum / n),
+            self.wind_error_max_mps,
+            Some(self.wind_error_predicted_sum / n),
+        )
+    }
+
+    /// [%] largest error of the forward-predicted wind after the first profile fit.
+    #[must_use]
+    pub fn wind_prediction_error_max_pct(&self) -> Option<f64> {
+        self.wind_prediction_error_max_pct
+    }
+
+    /// [%] (early, final) mean |density error| (see [`DENSITY_EARLY_WINDOW_S`]), for a
+    /// flight ending at `end_time_s`.
+    #[must_use]
+    pub fn density_errors_pct(&self, end_time_s: f64) -> (Option<f64>, Option<f64>) {
+        let mean = |lo: f64, hi: f64| {
+            let (sum, n) = self
+                .density_errors
+                .iter()
+                .filter(|(t, _)| *t >= lo && *t <= hi)
+                .fold((0.0, 0u64), |(s, n), (_, e)| (s + e, n + 1));
+            (n > 0).then(|| sum / n as f64)
+        };
+        (
+            mean(DENSITY_EARLY_WINDOW_S.0, DENSITY_EARLY_WINDOW_S.1),
+            mean(end_time_s - DENSITY_FINAL_WINDOW_S, end_time_s),
+        )
+    }
+}
+
+/// Wrap an angle in degrees to (−180, 180].
+#[must_use]
+pub fn wrap_deg(a: f64) -> f64 {
+    let mut w = a % 360.0;
+    if w <= -180.0 {
+        w += 360.0;
+    } else if w > 180.0 {
+        w -= 360.0;
+    }
+    w
+}
+
+#[cfg(test)]
+mod estimation_tests {
+    use super::*;
+
+    #[test]
+    fn nees_of_a_diagonal_covariance_is_the_sum_of_squared_normalised_errors() {
+        // P = diag(4, 4, 9, 0.01, 0.01, 0.04) as an upper triangle.
+        let mut upper = [0.0f32; 21];
+        let diag = [4.0, 4.0, 9.0, 0.01, 0.01, 0.04];
+        let mut k = 0;
+        for i in 0..6 {
+            for j in i..6 {
+                if i == j {
+                    upper[k] = diag[i];
+                }
+                k += 1;
+            }
+        }
+        let e = [2.0, -2.0, 3.0, 0.1, 0.0, -0.2];
+        let v = nees6(&e, &upper).unwrap();
+        assert!((v - 5.0).abs() < 1e-5, "{v}");
+        // Not positive definite → no value.
+        upper[0] = -1.0;
+        assert!(nees6(&e, &upper).is_none());
+    }
+
+    #[test]
+    fn nees_with_correlation_matches_the_inverse() {
+        // 2×2 block [[1, 0.5], [0.5, 1]] on (x, vx), identity elsewhere.
+        let mut p = [[0.0f64; 6]; 6];
+        for (i, row) in p.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        p[0][3] = 0.5;
+        p[3][0] = 0.5;
+        let mut upper = [0.0f32; 21];
+        let mut k = 0;
+        for i in 0..6 {
+            for j in i..6 {
+                upper[k] = p[i][j] as f32;
+                k += 1;
+            }
+        }
+        let e = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        // [1 1] · inv([[1, .5], [.5, 1]]) · [1 1]ᵀ = 2 / 1.5.
+        assert!((nees6(&e, &upper).unwrap() - 2.0 / 1.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn logistic_profile_of_the_thesis() {
+        // 13.29 at h = 38 km is half of a1.
+        assert!((logistic_wind_mps(25.0, 38.0, 11.0, 38_000.0) - 12.5).abs() < 1e-12);
+        assert!(logistic_wind_mps(25.0, 38.0, 11.0, 0.0) < 1.0);
+        assert!((wrap_deg(190.0) + 170.0).abs() < 1e-12);
     }
 }

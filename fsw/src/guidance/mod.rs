@@ -62,6 +62,9 @@ pub struct GuidanceParams {
     pub constant_delta_a_m: f32,
     /// [s] start of `constant_deflection`. Default 300, range [0, ∞).
     pub constant_start_time_s: f32,
+    /// [s] end of `constant_deflection` (zero deflection from then on). Default ∞ (held to
+    /// touchdown), range (`constant_start_time_s`, ∞].
+    pub constant_end_time_s: f32,
     /// [m/m] k1 of the lateral law 10.16 (δa per metre off track). Thesis 5e-5, range [0, 1].
     pub lateral_position_gain: f32,
     /// [m/(m/s)] k2 of 10.16 (δa per m/s of lateral velocity). Thesis 1e-2, range [0, 10].
@@ -86,6 +89,7 @@ impl Default for GuidanceParams {
             heading_profile: Vec::new(),
             constant_delta_a_m: 0.1,
             constant_start_time_s: 300.0,
+            constant_end_time_s: f32::INFINITY,
             lateral_position_gain: 5e-5,
             lateral_velocity_gain: 1e-2,
             track_heading_deg: 0.0,
@@ -122,6 +126,13 @@ impl GuidanceParams {
             t,
             t >= 0.0 && t.is_finite(),
             "[0, ∞)",
+        )?;
+        let e = self.constant_end_time_s;
+        check(
+            "fsw.guidance.constant_end_time_s",
+            e,
+            e > t,
+            "greater than fsw.guidance.constant_start_time_s",
         )?;
         let k = self.lateral_position_gain;
         check(
@@ -397,7 +408,7 @@ impl Guidance {
             }
             GuidanceMode::Ballistic => GuidanceOutput::NONE,
             GuidanceMode::ConstantDeflection => {
-                if time_s >= params.constant_start_time_s {
+                if time_s >= params.constant_start_time_s && time_s < params.constant_end_time_s {
                     let max = params.max_delta_a_m;
                     let d = params.constant_delta_a_m;
                     GuidanceOutput {
