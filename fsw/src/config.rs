@@ -5,9 +5,14 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::attitude::AttitudeLawParams;
 use crate::control::MotorControlParams;
+use crate::estimation::density::DensityEkfParams;
+use crate::estimation::wind::WindEstimatorParams;
+use crate::estimation::wind_prediction::WindPredictorParams;
 use crate::guidance::GuidanceParams;
 use crate::model::VehicleParams;
+use crate::nav::NavParams;
 
 /// Parameters of the flight software.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -22,6 +27,16 @@ pub struct FswConfig {
     pub guidance: GuidanceParams,
     /// Motor voltage loops.
     pub motors: MotorControlParams,
+    /// Navigation filter (or the pass-through of the thesis' "every state known").
+    pub nav: NavParams,
+    /// Wind estimation by direct computation (thesis 13.1.1–13.1.2, 13.35).
+    pub wind_estimation: WindEstimatorParams,
+    /// Forward prediction of the wind below (thesis 13.1.4).
+    pub wind_prediction: WindPredictorParams,
+    /// Density extended Kalman filter (thesis 13.2, Table 13.2).
+    pub density: DensityEkfParams,
+    /// Payload attitude law (thesis 12.55–12.56); off by default.
+    pub attitude: AttitudeLawParams,
 }
 
 impl Default for FswConfig {
@@ -31,6 +46,11 @@ impl Default for FswConfig {
             vehicle: VehicleParams::default(),
             guidance: GuidanceParams::default(),
             motors: MotorControlParams::default(),
+            nav: NavParams::default(),
+            wind_estimation: WindEstimatorParams::default(),
+            wind_prediction: WindPredictorParams::default(),
+            density: DensityEkfParams::default(),
+            attitude: AttitudeLawParams::default(),
         }
     }
 }
@@ -73,6 +93,11 @@ impl FswConfig {
         self.vehicle.validate()?;
         self.guidance.validate()?;
         self.motors.validate()?;
+        self.nav.validate()?;
+        self.wind_estimation.validate()?;
+        self.wind_prediction.validate()?;
+        self.density.validate()?;
+        self.attitude.validate()?;
         Ok(())
     }
 }

@@ -25,7 +25,9 @@ pub mod nav;
 pub use config::{ConfigError, FswConfig};
 pub use ingest::{FswInputs, InputAssembler};
 
-use interfaces::{ActuatorCommand, FswMode, FswTelemetry, Header};
+use interfaces::{
+    ActuatorCommand, AtmosphereTelemetry, FswMode, FswTelemetry, Header, NavTelemetry, PayloadTorqueCommand,
+};
 
 /// Everything the fsw emits in one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,6 +36,12 @@ pub struct FswOutputs {
     pub actuator: ActuatorCommand,
     /// Telemetry of this tick.
     pub telemetry: FswTelemetry,
+    /// Payload attitude-control torque (thesis 12.55–12.57), valid for this tick.
+    pub payload_torque: PayloadTorqueCommand,
+    /// Navigation-filter state and uncertainty of this tick.
+    pub nav: NavTelemetry,
+    /// Atmosphere estimates of this tick (wind, its forward prediction, density).
+    pub atmosphere: AtmosphereTelemetry,
 }
 
 /// The flight software: configuration and all of its state.
@@ -42,7 +50,9 @@ pub struct Fsw {
     config: FswConfig,
     guidance: guidance::Guidance,
     mode: FswMode,
-    nav: nav::MeasuredState,
+    nav: nav::Navigator,
+    atmosphere: estimation::AtmosphereEstimator,
+    shaper: control::CommandShaper,
     seq: u32,
     last_tick_time_us: Option<u64>,
 }
@@ -55,7 +65,13 @@ impl Fsw {
             config: config.clone(),
             guidance: guidance::Guidance::new(model::OnboardModel::new(&config.vehicle)),
             mode: FswMode::Init,
-            nav: nav::MeasuredState::new(),
+            nav: nav::Navigator::new(),
+            atmosphere: estimation::AtmosphereEstimator::new(
+                &config.wind_estimation,
+                &config.wind_prediction,
+                &config.density,
+            )?,
+            shaper: control::CommandShaper::new(),
             seq: 0,
             last_tick_time_us: None,
         })
@@ -64,7 +80,9 @@ impl Fsw {
     /// Back to the state right after [`Fsw::new`].
     pub fn reset(&mut self) {
         self.mode = FswMode::Init;
-        self.nav = nav::MeasuredState::new();
+        self.nav = nav::Navigator::new();
+        self.atmosphere.reset();
+        self.shaper = control::CommandShaper::new();
         self.seq = 0;
         self.last_tick_time_us = None;
     }
@@ -80,7 +98,7 @@ impl Fsw {
     /// fix has been seen.
     pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
         let time_us = inputs.tick.header.time_us;
-        self.nav.update(inputs, &self.config);
+        self.nav.step(inputs, &self.config.nav, self.config.nav_fix_timeout_s);
         if self.mode == FswMode::Init && self.nav.has_fix() {
             self.mode = match self.config.guidance.mode {
                 guidance::GuidanceMode::Ballistic => FswMode::Ballistic,
@@ -114,7 +132,7 @@ impl Fsw {
                 track,
             )
         };
-        let delta_a_cmd_m = g.delta_a_m;
+        let delta_a_cmd_m = self.shaper.shape(&self.config.motors, g.delta_a_m, dt_s);
         let motors = control::motor_voltages(&self.config.motors, delta_a_cmd_m, self.nav.pulley_angles_rad());
         let actuator = ActuatorCommand {
             header,
@@ -141,6 +159,65 @@ impl Fsw {
             messages_rejected: inputs.counters.rejected,
             nav_fix_stale_ticks: self.nav.stale_ticks(),
         };
-        FswOutputs { actuator, telemetry }
+        let atmosphere = self.atmosphere.step(inputs, header);
+        let nav = self.nav_telemetry(header);
+        let payload_torque = self.payload_torque(header);
+        FswOutputs {
+            actuator,
+            payload_torque,
+            telemetry,
+            nav,
+            atmosphere,
+        }
+    }
+
+    /// The payload attitude law on the payload attitude estimate and the low-pass-filtered,
+    /// bias-compensated gyro rates; invalid (no torque) when the law is off or either is
+    /// unknown.
+    fn payload_torque(&self, header: Header) -> PayloadTorqueCommand {
+        let params = &self.config.attitude;
+        let (Some(euler), Some(rate)) = (self.nav.payload_euler_rad(), self.nav.payload_gyro_filtered_radps()) else {
+            return PayloadTorqueCommand {
+                header,
+                torque_payload_body_nm: [0.0; 3],
+                saturated: false,
+                valid: false,
+            };
+        };
+        let bias = self.nav.gyro_bias_radps();
+        let rate = [rate[0] - bias[0], rate[1] - bias[1], rate[2] - bias[2]];
+        let out = attitude::payload_torque_command(params, euler, rate);
+        PayloadTorqueCommand {
+            header,
+            torque_payload_body_nm: out.torque_payload_body_nm,
+            saturated: out.saturated,
+            valid: out.valid && params.actuator != attitude::AttitudeActuator::None,
+        }
+    }
+
+    /// The navigation filter's view of this tick, for the bus.
+    fn nav_telemetry(&self, header: Header) -> NavTelemetry {
+        let mut cov = [f32::NAN; 21];
+        if let Some(p) = self.nav.position_velocity_covariance() {
+            let mut k = 0;
+            for i in 0..6 {
+                for j in i..6 {
+                    if let Some(c) = cov.get_mut(k) {
+                        *c = p[(i, j)];
+                    }
+                    k += 1;
+                }
+            }
+        }
+        let none3 = [f32::NAN; 3];
+        NavTelemetry {
+            header,
+            position_velocity_covariance: cov,
+            heading_sigma_rad: self.nav.canopy_euler_sigma_rad()[2],
+            euler_payload_est_rad: self.nav.payload_euler_rad().unwrap_or(none3),
+            omega_payload_filtered_radps: self.nav.payload_gyro_filtered_radps().unwrap_or(none3),
+            gyro_bias_est_radps: self.nav.gyro_bias_radps(),
+            filtering: self.nav.mode() == nav::NavMode::Filter,
+        }
     }
 }

@@ -93,9 +93,11 @@ pub struct AtmosphereTelemetry {
     /// [m/s] predicted 1-σ error of the wind estimate (13.14), norm over the axes.
     /// Invalid: NaN.
     pub wind_predicted_error_mps: f32,
-    /// [m/s, km, km] fitted logistic wind profile 13.33 for the North then the East
-    /// component: [a1_N, a2_N, a3_N, a1_E, a2_E, a3_E]. Invalid: NaN (no fit yet).
-    pub wind_profile_fit: [f32; 6],
+    /// Fitted logistic profile 13.33 of the horizontal wind (13.1.4):
+    /// [a1 [m/s], a2 [km], a3 [km], direction the wind blows towards [rad from North]];
+    /// the predicted wind at altitude h is a1 / (1 + e^((a2 − h)/a3)) along that
+    /// direction. Invalid: NaN (no fit yet).
+    pub wind_profile_fit: [f32; 4],
     /// Profile re-fits done so far (13.1.4).
     pub wind_profile_updates: u32,
     /// [kg/m³] density estimate of the EKF (13.36–13.55). Invalid: NaN.

@@ -63,7 +63,7 @@ const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + 
 const WHEELS: usize = HEADER + 3 * F32 + BOOL;
 const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
 const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL;
-const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 6 * F32 + VARINT_U32 + 2 * F32;
+const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + VARINT_U32 + 2 * F32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -301,7 +301,7 @@ fn wire_size_tripwire(msg: &BusMessage) {
             density_sigma_kg_m3,
         }) => {
             header(h);
-            let _: (&[f32; 3], &[f32; 3], &f32, &[f32; 6], &u32, &f32, &f32) = (
+            let _: (&[f32; 3], &[f32; 3], &f32, &[f32; 4], &u32, &f32, &f32) = (
                 wind_raw_ned_mps,
                 wind_filtered_ned_mps,
                 wind_predicted_error_mps,

@@ -218,7 +218,7 @@ fn samples() -> Vec<BusMessage> {
             wind_raw_ned_mps: [0.5, 12.0, -0.1],
             wind_filtered_ned_mps: [0.4, 11.9, 0.0],
             wind_predicted_error_mps: 0.35,
-            wind_profile_fit: [0.0, 38.0, 11.0, 25.0, 38.0, 11.0],
+            wind_profile_fit: [25.0, 38.0, 11.0, 1.5707964],
             wind_profile_updates: 6,
             density_est_kg_m3: 0.21,
             density_sigma_kg_m3: 0.01,
@@ -323,7 +323,7 @@ fn worst_cases() -> Vec<BusMessage> {
             wind_raw_ned_mps: [f; 3],
             wind_filtered_ned_mps: [f; 3],
             wind_predicted_error_mps: f,
-            wind_profile_fit: [f; 6],
+            wind_profile_fit: [f; 4],
             wind_profile_updates: u32::MAX,
             density_est_kg_m3: f,
             density_sigma_kg_m3: f,
@@ -488,7 +488,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Wheels, 1 + 15 + 12 + 1),
         (Topic::PayloadTorque, 1 + 15 + 12 + 2),
         (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1),
-        (Topic::Atmosphere, 1 + 15 + 24 + 4 + 24 + 5 + 8),
+        (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 5 + 8),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {

@@ -2,6 +2,8 @@
 #![warn(missing_docs)]
 
 pub mod actuators;
+pub mod attitude;
+pub mod camera;
 pub mod environment;
 pub mod model;
 pub mod params;

@@ -2,7 +2,8 @@
 //! Costello): two rigid bodies, canopy P and payload B, joined at the joint C.
 //!
 //! State: NED position of C, latitude/longitude of C, NED velocity of C over ground,
-//! Euler angles and body rates of canopy and payload. Each evaluation builds and solves
+//! Euler angles and body rates of canopy and payload, motor and pulley states (ch. 11) and
+//! the reaction-wheel momenta (ch. 12, attitude.rs). Each evaluation builds and solves
 //! the 12×12 linear system of eq. 9.48 for [ω̇_B, ω̇_P, V̇_C, F_C].
 //!
 //! Readings of the printed equations (also in the README's model notes):
@@ -34,14 +35,19 @@
 //! 9. 9.58 as printed reads r_pos = −z_c; the kinematic relation is ṙ_pos = −ż_C, and
 //!    9.56–9.57 with V·cos γ·cos χ = V_N and V·cos γ·sin χ = V_E give λ̇ = V_N / r_pos,
 //!    l̇ = V_E / (r_pos·cos λ).
+//! 10. Payload attitude actuators (ch. 12, readings in attitude.rs): the control torque on
+//!     the payload is added to B3 (12.57); with reaction wheels B3 also carries the
+//!     gyroscopic coupling −ω_B × h_w (12.47) and the wheels' axial momentum obeys
+//!     ḣ_w = τ_w (12.38, 12.40). Nothing is added when `attitude_actuator.kind = "none"`.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
+use crate::attitude::AttitudeActuatorKind;
 use crate::environment::density_kg_m3;
 use crate::params::PlantParams;
 
 /// Length of the integrated state vector.
-pub const STATE_LEN: usize = 26;
+pub const STATE_LEN: usize = 29;
 
 /// Integrated state, f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +74,9 @@ pub struct State {
     pub pulley_rate_radps: [f64; 2],
     /// [rad] left and right pulley angle, 0 at rigging, positive reels in (11.23).
     pub pulley_angle_rad: [f64; 2],
+    /// [N·m·s] absolute axial angular momentum of the three reaction wheels, payload body
+    /// axes x, y, z, h_w = I_w·(ω_w + ω_B) (12.36; attitude.rs reading 2); zero without wheels.
+    pub wheel_momentum_body_nms: Vector3<f64>,
 }
 
 impl State {
@@ -88,6 +97,7 @@ impl State {
             v[22 + i] = self.pulley_rate_radps[i];
             v[24 + i] = self.pulley_angle_rad[i];
         }
+        v.fixed_rows_mut::<3>(26).copy_from(&self.wheel_momentum_body_nms);
         v
     }
 
@@ -106,6 +116,7 @@ impl State {
             motor_current_a: [v[20], v[21]],
             pulley_rate_radps: [v[22], v[23]],
             pulley_angle_rad: [v[24], v[25]],
+            wheel_momentum_body_nms: v.fixed_rows::<3>(26).into_owned(),
         }
     }
 
@@ -127,6 +138,10 @@ pub struct EvalInputs {
     pub wind_ned_mps: Vector3<f64>,
     /// [m/s²] rate of change of the wind seen by the vehicle (NED).
     pub wind_rate_ned_mps2: Vector3<f64>,
+    /// [N·m] control torque applied to the payload, payload body axes: M_c (12.57) for the
+    /// ideal torque, the motors' reaction −τ_w for reaction wheels (attitude.rs). Ignored
+    /// when `attitude_actuator.kind = "none"`.
+    pub payload_control_torque_body_nm: Vector3<f64>,
 }
 
 /// Quantities computed during an evaluation that are worth reporting.
@@ -553,7 +568,15 @@ impl Model {
         let b1 = f_ab + f_gb + f_bb - m_b * (om_b * (om_b * self.r_cb_m));
         let b2 = f_ap + f_gp + f_bp - mass_p * (om_p * (om_p * self.r_cp_m)) + m_f * (om_p * v_p) - om_p * (m_f * v_p)
             + m_f * (t_p * u.wind_rate_ned_mps2);
-        let b3 = -om_b * (inertia_b * w_b);
+        let mut b3 = -om_b * (inertia_b * w_b);
+        let h_w = x.wheel_momentum_body_nms;
+        match p.attitude_actuator.kind {
+            AttitudeActuatorKind::None => {}
+            // 12.57: B3 = M_gB − Ω_B·I_B·ω_B + M_c.
+            AttitudeActuatorKind::IdealTorque => b3 += u.payload_control_torque_body_nm,
+            // 12.47 − 12.49: B3 = M_gB − Ω_B·I_B·ω_B − ω_B × h_w − τ_w (attitude.rs reading 3).
+            AttitudeActuatorKind::ReactionWheels => b3 += u.payload_control_torque_body_nm - w_b.cross(&h_w),
+        }
         let b4 = m_ap - om_p * (inertia_p * w_p);
 
         // The 12×12 system, eq. 9.48; unknowns [ω̇_B, ω̇_P, V̇_C, F_C].
@@ -584,6 +607,11 @@ impl Model {
             .copy_from(&euler_rates(&x.euler_payload_rad, &w_b));
         dx.fixed_rows_mut::<3>(14).copy_from(&dw_p);
         dx.fixed_rows_mut::<3>(17).copy_from(&dw_b);
+        if p.attitude_actuator.kind == AttitudeActuatorKind::ReactionWheels {
+            // 12.38 / 12.40: ḣ_w = τ_w, the motor torque, whose reaction is the control torque.
+            dx.fixed_rows_mut::<3>(26)
+                .copy_from(&(-u.payload_control_torque_body_nm));
+        }
 
         let diag = Diagnostics {
             density_kg_m3: rho,
@@ -729,6 +757,7 @@ mod tests {
             motor_current_a: [0.0; 2],
             pulley_rate_radps: [0.0; 2],
             pulley_angle_rad: [0.0; 2],
+            wheel_momentum_body_nms: Vector3::zeros(),
         };
         let (dx, d) = m.derivatives(&x, &EvalInputs::default()).unwrap();
         // Apparent mass resists the canopy's acceleration, so C accelerates slightly less

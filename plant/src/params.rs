@@ -25,6 +25,10 @@ pub struct PlantParams {
     pub actuators: crate::actuators::ActuatorParams,
     /// How the wind acts on the vehicle. Default `aerodynamic`.
     pub wind_application: WindApplication,
+    /// Payload attitude actuator (thesis §12.5–12.6). Default `kind = "none"`.
+    pub attitude_actuator: crate::attitude::AttitudeActuatorParams,
+    /// Payload camera geometry and pointing reference (thesis §12.3).
+    pub camera: crate::camera::CameraParams,
 }
 
 /// How the wind (drift and gust) acts on the vehicle.
@@ -654,6 +658,56 @@ impl PlantParams {
         ] {
             check(k, v, (0.0..=1000.0).contains(&v), "[0, 1000]")?;
         }
+        let aa = &self.attitude_actuator;
+        check(
+            "plant.attitude_actuator.wheel_inertia_kg_m2",
+            aa.wheel_inertia_kg_m2,
+            in_open_closed(aa.wheel_inertia_kg_m2, 0.0, 100.0),
+            "(0, 100]",
+        )?;
+        check(
+            "plant.attitude_actuator.wheel_max_torque_nm",
+            aa.wheel_max_torque_nm,
+            in_open_closed(aa.wheel_max_torque_nm, 0.0, 1000.0),
+            "(0, 1000]",
+        )?;
+        check(
+            "plant.attitude_actuator.wheel_max_momentum_nms",
+            aa.wheel_max_momentum_nms,
+            in_open_closed(aa.wheel_max_momentum_nms, 0.0, 1e5),
+            "(0, 1e5]",
+        )?;
+        let cam = &self.camera;
+        for v in cam.position_from_joint_m {
+            check(
+                "plant.camera.position_from_joint_m",
+                v,
+                (-10.0..=10.0).contains(&v),
+                "each in [-10, 10]",
+            )?;
+        }
+        let [px, py, pz] = cam.position_from_joint_m;
+        check(
+            "plant.camera.position_from_joint_m",
+            (px * px + pz * pz).min(py * py + pz * pz),
+            px * px + pz * pz > 0.0 && py * py + pz * pz > 0.0,
+            "x²+z² > 0 and y²+z² > 0 (the radii of eq. 12.32-12.33)",
+        )?;
+        for v in cam.reference_payload_euler_rad {
+            check(
+                "plant.camera.reference_payload_euler_rad",
+                v,
+                v.is_finite() && v.abs() <= core::f64::consts::PI,
+                "each in [-π, π]",
+            )?;
+        }
+        let pitch = cam.reference_payload_euler_rad[1];
+        check(
+            "plant.camera.reference_payload_euler_rad[pitch]",
+            pitch,
+            pitch.abs() < core::f64::consts::FRAC_PI_2,
+            "(-π/2, π/2)",
+        )?;
         Ok(())
     }
 }

@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::actuators::{line_tension, LineGeometry, LEFT, RIGHT};
+use crate::attitude::AttitudeActuatorKind;
 use crate::model::{rotation_g_to_body, Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
 use crate::params::{InitialState, ParamError, PlantParams};
 use crate::wind::{drift_wind_ned, GustProcess};
@@ -151,6 +152,21 @@ pub struct Truth {
     pub line_tension_n: [f64; 2],
     /// [W] left, right line power.
     pub line_power_w: [f64; 2],
+    /// [rad] camera pointing angle α_x (eq. 12.32; camera.rs): the camera point's North
+    /// displacement from its place at the reference attitude `camera.reference_payload_euler_rad`
+    /// (default the trim φ = 0, θ = −0.0366 rad, ψ = 0), as an angle; > 0 North (pitch up).
+    pub camera_alpha_x_rad: f64,
+    /// [rad] camera pointing angle α_y (eq. 12.33), East displacement; > 0 East (roll left).
+    pub camera_alpha_y_rad: f64,
+    /// [N·m] control torque actually applied to the payload, payload body axes (M_c of 12.57,
+    /// or the wheel motors' reaction −τ_w after the limits 12.50–12.51); zero for kind none.
+    /// With wheels the gyroscopic coupling −ω_B × h_w acts in addition (not included here).
+    pub payload_control_torque_nm: [f64; 3],
+    /// [N·m·s] reaction-wheel momentum relative to the payload, J_w·ω_w (12.51), payload
+    /// body axes x, y, z; zero without wheels.
+    pub wheel_momentum_nms: [f64; 3],
+    /// [rad/s] reaction-wheel speed relative to the payload, ω_w (12.36); zero without wheels.
+    pub wheel_speed_radps: [f64; 3],
 }
 
 /// The truth model with its integrator.
@@ -167,6 +183,11 @@ pub struct Plant {
     last_wind_ned_mps: Vector3<f64>,
     touchdown: Option<Touchdown>,
     line_geometry: LineGeometry,
+    /// [N·m] demanded payload torque, payload body axes (zero-order hold).
+    payload_torque_demand_nm: Vector3<f64>,
+    /// [N·m] torque the attitude actuator applies to the payload from the current state
+    /// over the next step (the demand after the actuator's limits).
+    payload_control_torque_nm: Vector3<f64>,
 }
 
 impl Plant {
@@ -195,6 +216,12 @@ impl Plant {
             motor_current_a: [0.0; 2],
             pulley_rate_radps: [0.0; 2],
             pulley_angle_rad: [0.0; 2],
+            // Wheels at rest relative to the payload: h_w = I_w·ω_B (12.36 with ω_w = 0).
+            wheel_momentum_body_nms: if params.attitude_actuator.kind == AttitudeActuatorKind::ReactionWheels {
+                d2r(initial.payload_rates_dps) * params.attitude_actuator.wheel_inertia_kg_m2
+            } else {
+                Vector3::zeros()
+            },
         };
         let line_geometry = LineGeometry {
             r_p_m: model.r_cp_m.norm(),
@@ -215,6 +242,8 @@ impl Plant {
             last_wind_ned_mps: Vector3::zeros(),
             touchdown: None,
             line_geometry,
+            payload_torque_demand_nm: Vector3::zeros(),
+            payload_control_torque_nm: Vector3::zeros(),
         };
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
@@ -283,6 +312,67 @@ impl Plant {
         };
     }
 
+    /// Apply a payload attitude torque demand from the flight software (zero-order hold
+    /// until the next one): the control torque wanted on the payload, payload body axes.
+    /// With `attitude_actuator.kind = "ideal_torque"` it acts as given (12.57); with
+    /// `"reaction_wheels"` the wheel motors realise it by reaction within τ_max and h_max
+    /// (12.50–12.51, attitude.rs); with `"none"` it is ignored. An invalid or non-finite
+    /// demand holds zero.
+    pub fn apply_payload_torque_command(&mut self, torque_payload_body_nm: [f64; 3], valid: bool) {
+        let ok = valid && torque_payload_body_nm.iter().all(|v| v.is_finite());
+        self.payload_torque_demand_nm = if ok {
+            Vector3::from(torque_payload_body_nm)
+        } else {
+            Vector3::zeros()
+        };
+        self.payload_control_torque_nm = self.realised_payload_torque(&self.state);
+    }
+
+    /// [N·m] payload torque demand currently held (payload body axes).
+    #[must_use]
+    pub fn payload_torque_demand_nm(&self) -> [f64; 3] {
+        self.payload_torque_demand_nm.into()
+    }
+
+    /// [N·m] torque the attitude actuator applies to the payload over the next step
+    /// (payload body axes).
+    #[must_use]
+    pub fn payload_control_torque_nm(&self) -> [f64; 3] {
+        self.payload_control_torque_nm.into()
+    }
+
+    /// [N·m·s] reaction-wheel momentum relative to the payload, J_w·ω_w (12.51), payload
+    /// body axes; zero without wheels. What a wheel tachometer reports, times I_w.
+    #[must_use]
+    pub fn wheel_momentum_nms(&self) -> [f64; 3] {
+        self.wheel_relative_momentum(&self.state).into()
+    }
+
+    /// [rad/s] reaction-wheel speed relative to the payload, ω_w; zero without wheels.
+    #[must_use]
+    pub fn wheel_speed_radps(&self) -> [f64; 3] {
+        let aa = &self.model.params().attitude_actuator;
+        (self.wheel_relative_momentum(&self.state) / aa.wheel_inertia_kg_m2).into()
+    }
+
+    fn wheel_relative_momentum(&self, x: &State) -> Vector3<f64> {
+        let aa = &self.model.params().attitude_actuator;
+        if aa.kind == AttitudeActuatorKind::ReactionWheels {
+            aa.relative_momentum_nms(&x.wheel_momentum_body_nms, &x.omega_payload_body_radps)
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    fn realised_payload_torque(&self, x: &State) -> Vector3<f64> {
+        self.model.params().attitude_actuator.applied_payload_torque_nm(
+            &self.payload_torque_demand_nm,
+            &x.wheel_momentum_body_nms,
+            &x.omega_payload_body_radps,
+            self.dt_s,
+        )
+    }
+
     /// Inputs currently held.
     #[must_use]
     pub fn held(&self) -> HeldInputs {
@@ -333,6 +423,7 @@ impl Plant {
             EvalInputs {
                 delta_a_m,
                 delta_s_m,
+                payload_control_torque_body_nm: self.payload_control_torque_nm,
                 ..EvalInputs::default()
             }
         } else {
@@ -341,6 +432,7 @@ impl Plant {
                 delta_s_m,
                 wind_ned_mps: wind,
                 wind_rate_ned_mps2: wind_rate,
+                payload_control_torque_body_nm: self.payload_control_torque_nm,
             }
         };
         let (mut dx, mut diag) = self
@@ -422,6 +514,7 @@ impl Plant {
             self.time_s = t0 + tau;
             self.last_diag = diag;
             self.last_wind_ned_mps = self.wind_at(self.time_s, &x_td).0;
+            self.payload_control_torque_nm = self.realised_payload_torque(&x_td);
             return Ok(true);
         }
         self.state = x1;
@@ -429,6 +522,8 @@ impl Plant {
         let (_, diag) = self.eval(t1, &x1)?;
         self.last_diag = diag;
         self.last_wind_ned_mps = self.wind_at(t1, &x1).0;
+        // The actuator limits are evaluated once per step, from the state at its start.
+        self.payload_control_torque_nm = self.realised_payload_torque(&x1);
         Ok(false)
     }
 
@@ -467,6 +562,7 @@ impl Plant {
         let radius_m = self.model.params().environment.planet_radius_m + s.altitude_m();
         let (slat, clat) = s.latitude_rad.sin_cos();
         let (slon, clon) = s.longitude_rad.sin_cos();
+        let (alpha_x, alpha_y) = self.model.params().camera.pointing_rad(&s.euler_payload_rad);
         Truth {
             time_s: self.time_s,
             position_ned_m: s.position_ned_m.into(),
@@ -493,6 +589,11 @@ impl Plant {
             pulley_angle_rad: s.pulley_angle_rad,
             line_tension_n: d.line_tension_n,
             line_power_w: d.line_power_w,
+            camera_alpha_x_rad: alpha_x,
+            camera_alpha_y_rad: alpha_y,
+            payload_control_torque_nm: self.payload_control_torque_nm.into(),
+            wheel_momentum_nms: self.wheel_momentum_nms(),
+            wheel_speed_radps: self.wheel_speed_radps(),
         }
     }
 }

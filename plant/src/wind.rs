@@ -208,6 +208,32 @@ mod tests {
     }
 
     #[test]
+    fn gust_parameters_hit_every_band_and_do_not_jump_at_any_band_edge() {
+        let p = GustWind::default();
+        // Table 12.1 at the five reference heights.
+        for (h, s, tvz, tvh) in [
+            (36_000.0, 0.627, 9.935, 15.514),
+            (28_000.0, 0.679, 12.207, 19.029),
+            (20_000.0, 0.733, 14.998, 23.355),
+            (12_000.0, 0.786, 18.429, 28.686),
+            (4_000.0, 0.867, 22.651, 35.261),
+        ] {
+            assert_eq!(gust_parameters(&p, h), (s, tvh, tvz), "h = {h}");
+        }
+        // Band edges of Table 12.1 (and the ends of the table): no jump over ±1 mm (the
+        // thesis' switch between per-band models would jump σ by ≥ 0.05 m/s there).
+        for edge in [40_000.0, 32_000.0, 24_000.0, 16_000.0, 8_000.0, 0.0] {
+            let a = gust_parameters(&p, edge + 1e-3);
+            let b = gust_parameters(&p, edge - 1e-3);
+            assert!((a.0 - b.0).abs() < 1e-6, "σ jumps at {edge}");
+            assert!(
+                (a.1 - b.1).abs() < 1e-5 && (a.2 - b.2).abs() < 1e-5,
+                "T jumps at {edge}"
+            );
+        }
+    }
+
+    #[test]
     fn gust_process_has_table_variance_and_correlation() {
         let mut p = GustWind::default();
         p.enabled = true;

@@ -635,6 +635,9 @@ impl FswSide {
                 let out = self.fsw.step(&inputs);
                 encode_into(&BusMessage::Actuator(out.actuator), &mut reply).map_err(RunError::Encode)?;
                 encode_into(&BusMessage::Telemetry(out.telemetry), &mut reply).map_err(RunError::Encode)?;
+                encode_into(&BusMessage::PayloadTorque(out.payload_torque), &mut reply).map_err(RunError::Encode)?;
+                encode_into(&BusMessage::Nav(out.nav), &mut reply).map_err(RunError::Encode)?;
+                encode_into(&BusMessage::Atmosphere(out.atmosphere), &mut reply).map_err(RunError::Encode)?;
             }
         }
         Ok(reply)

@@ -93,7 +93,7 @@ pub struct Summary {
     /// [m/s] mean over time of the predicted wind error (13.14) computed on board.
     pub wind_error_predicted_mean_mps: Option<f64>,
     /// [%] largest error of the forward-predicted horizontal wind (13.33 fit) against
-    /// the true wind at the current altitude, after the first fit.
+    /// the true wind at the current altitude (floored at `PREDICTION_ERROR_FLOOR_MPS`), after the first fit.
     pub wind_prediction_error_max_pct: Option<f64>,
     /// [%] mean |density error| of the EKF over 100–1000 s.
     pub density_error_early_pct: Option<f64>,
@@ -355,6 +355,9 @@ pub const NEES_6_BOUNDS_95: (f64, f64) = (1.237_344, 14.449_375);
 /// from this time on: the first seconds acquire θ_d from the level release attitude.
 pub const ATTITUDE_SETTLE_S: f64 = 20.0;
 
+/// [m/s] floor of the true wind speed in the forward-prediction percentage error.
+pub const PREDICTION_ERROR_FLOOR_MPS: f64 = 1.0;
+
 /// Density-error windows (issue 4): early = mean |error| over [100, 1000] s; final =
 /// mean over the last 1000 s of the flight.
 pub const DENSITY_EARLY_WINDOW_S: (f64, f64) = (100.0, 1000.0);
@@ -517,16 +520,15 @@ impl EstimationStats {
         if a.wind_profile_updates > 0 {
             let f = a.wind_profile_fit.map(f64::from);
             let h = truth.altitude_m;
-            let pred = [
-                logistic_wind_mps(f[0], f[1], f[2], h),
-                logistic_wind_mps(f[3], f[4], f[5], h),
-            ];
-            let true_h = w[0].hypot(w[1]);
-            if true_h > 0.5 {
-                let pct = 100.0 * (pred[0] - w[0]).hypot(pred[1] - w[1]) / true_h;
-                max_opt(&mut self.wind_prediction_error_max_pct, pct);
-                self.last.wind_prediction_error_pct = pct;
-            }
+            let speed = logistic_wind_mps(f[0], f[1], f[2], h);
+            let pred = [speed * f[3].cos(), speed * f[3].sin()];
+            // Relative to the true horizontal wind, floored at 1 m/s so that the calm
+            // layers near the ground (0.77 m/s at h = 0 for 13.34) do not turn a few
+            // cm/s into hundreds of per cent.
+            let true_h = w[0].hypot(w[1]).max(PREDICTION_ERROR_FLOOR_MPS);
+            let pct = 100.0 * (pred[0] - w[0]).hypot(pred[1] - w[1]) / true_h;
+            max_opt(&mut self.wind_prediction_error_max_pct, pct);
+            self.last.wind_prediction_error_pct = pct;
         }
         let rho = f64::from(a.density_est_kg_m3);
         if rho.is_finite() && truth.density_kg_m3 > 0.0 {

@@ -22,6 +22,15 @@ pub struct MotorControlParams {
     /// P loop alone rings around its set point, flipping the voltage every tick).
     /// Default 0.004 (0.2 mm of line), range [0, 1].
     pub deadband_rad: f32,
+    /// [Hz] cut-off of a first-order low-pass on the δa command before the line split
+    /// (command shaping: with noisy state estimates the guidance output carries
+    /// millimetres of noise that would reverse the motors every tick). 0 = off (the
+    /// thesis' loop). Default 0, range [0, 50].
+    pub command_cutoff_hz: f32,
+    /// [m] |δa| below which both lines are held at rest (a neutral zone around zero, so
+    /// noise on a near-zero command does not alternate the two motors). Default 0
+    /// (off), range [0, 0.05].
+    pub neutral_zone_m: f32,
 }
 
 impl Default for MotorControlParams {
@@ -31,6 +40,8 @@ impl Default for MotorControlParams {
             max_supply_voltage_v: 0.1,
             pulley_radius_m: 0.04775,
             deadband_rad: 0.004,
+            command_cutoff_hz: 0.0,
+            neutral_zone_m: 0.0,
         }
     }
 }
@@ -46,6 +57,10 @@ impl MotorControlParams {
         check("fsw.motors.pulley_radius_m", r, r > 0.0 && r <= 1.0, "(0, 1]")?;
         let d = self.deadband_rad;
         check("fsw.motors.deadband_rad", d, (0.0..=1.0).contains(&d), "[0, 1]")?;
+        let f = self.command_cutoff_hz;
+        check("fsw.motors.command_cutoff_hz", f, (0.0..=50.0).contains(&f), "[0, 50]")?;
+        let n = self.neutral_zone_m;
+        check("fsw.motors.neutral_zone_m", n, (0.0..=0.05).contains(&n), "[0, 0.05]")?;
         Ok(())
     }
 }
@@ -92,5 +107,45 @@ pub fn motor_voltages(params: &MotorControlParams, delta_a_m: f32, pulley_angle_
     MotorCommand {
         line_deflection_desired_m: desired,
         supply_voltage_v: volts,
+    }
+}
+
+/// Command shaping ahead of the motor loops: the optional δa low-pass and neutral zone of
+/// [`MotorControlParams`]. Holds the filter state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CommandShaper {
+    filtered_m: Option<f32>,
+}
+
+impl CommandShaper {
+    /// No command seen yet.
+    #[must_use]
+    pub const fn new() -> Self {
+        Self { filtered_m: None }
+    }
+
+    /// [m] the shaped δa for this tick's guidance output `delta_a_m`, ticks `dt_s` apart:
+    /// exact first-order low-pass (α = 1 − e^(−2π f_c Δt)) seeded with the first command,
+    /// then zero inside the neutral zone. A non-finite command is ignored (the filter
+    /// holds).
+    pub fn shape(&mut self, params: &MotorControlParams, delta_a_m: f32, dt_s: f32) -> f32 {
+        let y = if params.command_cutoff_hz > 0.0 {
+            let alpha = 1.0 - libm::expf(-core::f32::consts::TAU * params.command_cutoff_hz * dt_s);
+            let next = match self.filtered_m {
+                Some(f) if delta_a_m.is_finite() => f + alpha * (delta_a_m - f),
+                Some(f) => f,
+                None if delta_a_m.is_finite() => delta_a_m,
+                None => 0.0,
+            };
+            self.filtered_m = Some(next);
+            next
+        } else {
+            delta_a_m
+        };
+        if y.abs() < params.neutral_zone_m {
+            0.0
+        } else {
+            y
+        }
     }
 }

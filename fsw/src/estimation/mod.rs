@@ -5,3 +5,98 @@
 pub mod density;
 pub mod wind;
 pub mod wind_prediction;
+
+use interfaces::{AtmosphereTelemetry, Header};
+
+use crate::config::ConfigError;
+use crate::FswInputs;
+use density::{DensityEkf, DensityEkfParams, DensityMeasurement};
+use wind::{WindEstimate, WindEstimator, WindEstimatorParams, WindMeasurement};
+use wind_prediction::{WindPredictor, WindPredictorParams};
+
+/// The atmosphere estimators and when they run: the wind (13.2) at every navigation fix
+/// that comes with air data (10 Hz: fixes and air data share the tick grid), its forward
+/// prediction refitted at the configured times (13.1.4), and the density EKF (13.2) at
+/// every air-data sample.
+#[derive(Debug, Clone)]
+pub struct AtmosphereEstimator {
+    wind: WindEstimator,
+    density: DensityEkf,
+    density_params: DensityEkfParams,
+    predictor: WindPredictor,
+    last_wind_time_us: Option<u64>,
+    last_wind: WindEstimate,
+}
+
+impl AtmosphereEstimator {
+    /// Build the estimators, checking their parameters.
+    pub fn new(
+        wind: &WindEstimatorParams,
+        prediction: &WindPredictorParams,
+        density: &DensityEkfParams,
+    ) -> Result<Self, ConfigError> {
+        Ok(Self {
+            wind: WindEstimator::new(wind)?,
+            density: DensityEkf::new(density)?,
+            density_params: density.clone(),
+            predictor: WindPredictor::new(prediction)?,
+            last_wind_time_us: None,
+            last_wind: WindEstimate::INVALID,
+        })
+    }
+
+    /// Back to the state right after [`AtmosphereEstimator::new`].
+    pub fn reset(&mut self) {
+        self.wind.reset();
+        self.density.reset(&self.density_params);
+        self.predictor.reset();
+        self.last_wind_time_us = None;
+        self.last_wind = WindEstimate::INVALID;
+    }
+
+    /// One tick: take the tick's fix and air data when both arrived, refit the profile
+    /// when an update time is reached, and report (the latest estimates are held between
+    /// updates).
+    pub fn step(&mut self, inputs: &FswInputs, header: Header) -> AtmosphereTelemetry {
+        let now_us = inputs.tick.header.time_us;
+        let time_s = (now_us as f64 * 1e-6) as f32;
+        if let (Some(fix), Some(air)) = (&inputs.nav_fix, &inputs.air_data) {
+            let dt_s = self
+                .last_wind_time_us
+                .map_or(0.0, |t| (now_us.saturating_sub(t) as f64 * 1e-6) as f32);
+            let est = self.wind.update(
+                &WindMeasurement {
+                    ground_velocity_ned_mps: fix.velocity_ned_mps,
+                    airspeed_mps: air.airspeed_mps,
+                    flight_path_angle_rad: air.flight_path_angle_rad,
+                    heading_angle_rad: air.heading_angle_rad,
+                },
+                dt_s,
+            );
+            self.last_wind_time_us = Some(now_us);
+            if est.valid {
+                self.last_wind = est;
+                let w = est.wind_filtered_ned_mps;
+                let _ = self.predictor.push(-fix.position_ned_m[2], time_s, [w[0], w[1]]);
+            }
+        }
+        let _ = self.predictor.update(time_s);
+        if let Some(air) = &inputs.air_data {
+            let _ = self
+                .density
+                .update(&self.density_params, &DensityMeasurement::from(air));
+        }
+        let rho = self.density.telemetry(&self.density_params);
+        let fit = self.predictor.fit();
+        AtmosphereTelemetry {
+            header,
+            wind_raw_ned_mps: self.last_wind.wind_raw_ned_mps,
+            wind_filtered_ned_mps: self.last_wind.wind_filtered_ned_mps,
+            wind_predicted_error_mps: self.last_wind.predicted_error_mps,
+            wind_profile_fit: fit.map_or([f32::NAN; 4], |f| [f.a1_mps, f.a2_km, f.a3_km, f.direction_rad]),
+            wind_profile_updates: self.predictor.updates_done(),
+            density_est_kg_m3: if rho.valid { rho.density_kg_m3 } else { f32::NAN },
+            density_sigma_kg_m3: if rho.valid { rho.sigma_kg_m3 } else { f32::NAN },
+        }
+    }
+}

@@ -1,11 +1,50 @@
-//! Navigation: the vehicle state known on board.
+//! Navigation: the vehicle state known on board, from a set of small filters.
 //!
-//! This build takes the state straight from the measurements (thesis' idealised
-//! knowledge when the plant runs with perfect sensors); the estimation issue replaces it
-//! with a navigation filter.
+//! [`Navigator`] runs once per fsw tick (100 Hz) and takes time only from the samples'
+//! times of validity and the tick's [`interfaces::TickSync`]. In [`NavMode::Filter`]
+//! (default):
+//!
+//! * **position/velocity of C** ([`position`]): three per-axis Singer Kalman filters on
+//!   [p, v, a], predicted to every tick, fusing the 10 Hz fix (position and ground
+//!   velocity). Output at 100 Hz with its covariance; see the module for the process
+//!   model and update equations. When the fix stops the filter keeps predicting (the
+//!   acceleration decays with τ, the covariance grows) and stale ticks are counted as
+//!   before.
+//! * **canopy attitude** ([`attitude::CanopyAttitudeFilter`]): per-angle Kalman filters
+//!   integrating the measured body rates through the Euler kinematics and correcting
+//!   with the 1°-noisy angles; ψ continuous. Crossover ≈ 0.5 rad/s (0.08 Hz) with the
+//!   defaults, σ ≈ 0.07°: no lag on what the rates report. Canopy rates go to the NDI law unfiltered by default
+//!   (optional low-pass, [`NavParams::canopy_rate_cutoff_hz`]).
+//! * **payload**: the gyro low-pass of thesis eq. 12.25 ([`attitude::LowPass3`],
+//!   ω_c = 2π·f_cut: the thesis names f_cut = 10 Hz a cut-off frequency, so it is read in
+//!   Hz and converted; time constant 15.9 ms, discretised exactly) and a 6-state EKF on
+//!   payload Euler angles + gyro bias ([`attitude::PayloadAttitudeFilter`]).
+//! * **air data**: airspeed, α, β low-passed at [`NavParams::air_data_cutoff_hz`] and held
+//!   between the 50 Hz samples.
+//!
+//! In [`NavMode::PassThrough`] the outputs are the latest measurements held until the next
+//! sample — bit-identical to the former `MeasuredState`, i.e. the thesis' "all states
+//! known" case when the plant runs with perfect sensors. The gyro low-pass runs in both
+//! modes (it is part of the thesis' payload loop, not of the state knowledge).
+//!
+//! Non-finite samples are ignored and counted; a filter step that would produce a
+//! non-finite state keeps the previous one. No panics, no allocation.
 
+pub mod attitude;
+pub mod params;
+pub mod passthrough;
+pub mod position;
+
+pub use params::{NavMode, NavParams};
+
+use nalgebra::{Matrix3, Matrix6};
+
+use crate::guidance::wrap_pi;
 use crate::model::ModelState;
-use crate::{FswConfig, FswInputs};
+use crate::FswInputs;
+use attitude::{AttitudeTuning, CanopyAttitudeFilter, LowPass3, PayloadAttitudeFilter};
+use passthrough::Measured;
+use position::{PosVelFilter, PosVelTuning};
 
 /// Vehicle state as known on board.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -14,130 +53,504 @@ pub struct NavEstimate {
     pub position_ned_m: [f32; 3],
     /// [m/s] NED ground velocity of C. Invalid: NaN.
     pub velocity_ned_mps: [f32; 3],
-    /// [rad] canopy yaw ψ. Invalid: NaN.
+    /// [rad] canopy yaw ψ in (−π, π]. Invalid: NaN.
     pub heading_rad: f32,
     /// [m/s] airspeed. Invalid: NaN.
     pub airspeed_mps: f32,
 }
 
-/// State from the latest measurements, with staleness bookkeeping.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MeasuredState {
-    estimate: NavEstimate,
-    attitude: Option<interfaces::AttitudeSample>,
-    air: Option<interfaces::AirData>,
-    altitude_m: Option<f32>,
-    heading_continuous_rad: f32,
-    pulley_angle_rad: Option<[f32; 2]>,
-    last_fix_time_us: Option<u64>,
-    stale_ticks: u32,
+impl NavEstimate {
+    /// Nothing known (all NaN).
+    #[must_use]
+    pub const fn nan() -> Self {
+        Self {
+            position_ned_m: [f32::NAN; 3],
+            velocity_ned_mps: [f32::NAN; 3],
+            heading_rad: f32::NAN,
+            airspeed_mps: f32::NAN,
+        }
+    }
 }
 
-impl Default for MeasuredState {
+/// Navigation health and uncertainty of one tick (all σ's 1-σ; NaN when unknown).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavTelemetry {
+    /// Mode of the last step.
+    pub mode: NavMode,
+    /// [m] NED position σ of C.
+    pub position_sigma_m: [f32; 3],
+    /// [m/s] NED velocity σ of C.
+    pub velocity_sigma_mps: [f32; 3],
+    /// [rad] canopy [φ, θ, ψ] σ.
+    pub canopy_euler_sigma_rad: [f32; 3],
+    /// [rad] payload [φ, θ, ψ] σ.
+    pub payload_euler_sigma_rad: [f32; 3],
+    /// [rad/s] payload gyro-bias estimate, body axes.
+    pub gyro_bias_radps: [f32; 3],
+    /// Normalised innovation squared of the last fused fix (chi-square, 6 dof).
+    pub fix_nis: f32,
+    /// Samples ignored since start.
+    pub rejected_samples: u32,
+}
+
+/// The navigator: every on-board estimate, with the fix staleness bookkeeping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Navigator {
+    /// Latest measurements and staleness bookkeeping (the pass-through outputs).
+    measured: Measured,
+    /// Mode of the last step.
+    mode: NavMode,
+    /// Filter steps refused (non-finite input or result) and non-finite gyro samples.
+    filter_rejected: u32,
+    /// Position/velocity of C.
+    pos_vel: PosVelFilter,
+    /// Tuning of `pos_vel` in force (also the pass-through covariance).
+    pv_tuning: PosVelTuning,
+    /// Tuning of the attitude filters in force.
+    att_tuning: AttitudeTuning,
+    /// Canopy Euler angles.
+    canopy: CanopyAttitudeFilter,
+    /// Canopy body rates for the model (optional low-pass).
+    canopy_rates: LowPass3,
+    /// Payload Euler angles and gyro bias.
+    payload: PayloadAttitudeFilter,
+    /// Airspeed, α, β.
+    air: LowPass3,
+    /// Payload gyro low-pass of thesis eq. 12.25 (both modes).
+    gyro_lpf: LowPass3,
+    /// [rad] attitude-sample angle σ (pass-through σ).
+    angle_sigma_rad: f32,
+}
+
+/// Transition alias: the former pass-through state is now the navigator
+/// ([`NavMode::PassThrough`] reproduces it).
+pub type MeasuredState = Navigator;
+
+/// Element-wise square root.
+fn sqrt3(v: [f32; 3]) -> [f32; 3] {
+    [libm::sqrtf(v[0]), libm::sqrtf(v[1]), libm::sqrtf(v[2])]
+}
+
+/// ψ wrapped to (−π, π], φ and θ unchanged.
+fn wrap_psi(e: [f32; 3]) -> [f32; 3] {
+    [e[0], e[1], wrap_pi(e[2])]
+}
+
+fn finite(v: &[f32]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// [rad/s] per [deg/h].
+const RADPS_PER_DPH: f32 = core::f32::consts::PI / (180.0 * 3600.0);
+
+/// Position/velocity filter tuning from the parameters.
+fn pos_vel_tuning(p: &NavParams) -> PosVelTuning {
+    PosVelTuning {
+        position_sigma_m: p.fix_position_sigma_m,
+        velocity_sigma_mps: p.fix_velocity_sigma_mps,
+        accel_sigma_mps2: [
+            p.accel_sigma_horizontal_mps2,
+            p.accel_sigma_horizontal_mps2,
+            p.accel_sigma_vertical_mps2,
+        ],
+        accel_time_constant_s: p.accel_time_constant_s,
+    }
+}
+
+/// Attitude filter tuning from the parameters (deg → rad).
+fn attitude_tuning(p: &NavParams) -> AttitudeTuning {
+    let rw = p.attitude_random_walk_deg_rts.to_radians();
+    AttitudeTuning {
+        angle_sigma_rad: p.attitude_sigma_deg.to_radians(),
+        rate_sigma_radps: p.rate_sigma_dps.to_radians(),
+        angle_random_walk_rad2ps: rw * rw,
+        gyro_sigma_v: p.gyro_sigma_v,
+        gyro_bias_initial_sigma_radps: p.gyro_bias_initial_sigma_dph * RADPS_PER_DPH,
+        gyro_bias_random_walk: p.gyro_bias_random_walk,
+    }
+}
+
+impl Default for Navigator {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl MeasuredState {
-    /// Nothing known yet (all NaN).
+impl Navigator {
+    /// Nothing known yet; mode [`NavMode::Filter`], default tuning until the first step.
     #[must_use]
     pub fn new() -> Self {
+        let p = NavParams::default();
+        let att_tuning = attitude_tuning(&p);
         Self {
-            estimate: NavEstimate {
-                position_ned_m: [f32::NAN; 3],
-                velocity_ned_mps: [f32::NAN; 3],
-                heading_rad: f32::NAN,
-                airspeed_mps: f32::NAN,
-            },
-            attitude: None,
-            air: None,
-            altitude_m: None,
-            heading_continuous_rad: 0.0,
-            pulley_angle_rad: None,
-            last_fix_time_us: None,
-            stale_ticks: 0,
+            measured: Measured::new(),
+            mode: p.mode,
+            filter_rejected: 0,
+            pos_vel: PosVelFilter::new(),
+            pv_tuning: pos_vel_tuning(&p),
+            att_tuning,
+            canopy: CanopyAttitudeFilter::new(),
+            canopy_rates: LowPass3::new(),
+            payload: PayloadAttitudeFilter::new(),
+            air: LowPass3::new(),
+            gyro_lpf: LowPass3::new(),
+            angle_sigma_rad: att_tuning.angle_sigma_rad,
         }
     }
 
-    /// Take this tick's measurements.
-    pub fn update(&mut self, inputs: &FswInputs, config: &FswConfig) {
-        let now_us = inputs.tick.header.time_us;
-        if let Some(fix) = &inputs.nav_fix {
-            self.estimate.position_ned_m = fix.position_ned_m;
-            self.estimate.velocity_ned_mps = fix.velocity_ned_mps;
-            self.last_fix_time_us = Some(fix.header.time_us);
-            self.altitude_m = Some(-fix.position_ned_m[2]);
-        }
-        if let Some(att) = &inputs.attitude {
-            let psi = att.euler_canopy_rad[2];
-            self.heading_continuous_rad = match &self.attitude {
-                Some(prev) => self.heading_continuous_rad + crate::guidance::wrap_pi(psi - prev.euler_canopy_rad[2]),
-                None => psi,
-            };
-            self.estimate.heading_rad = psi;
-            self.attitude = Some(*att);
-        }
-        if let Some(m) = &inputs.motor {
-            self.pulley_angle_rad = Some(m.pulley_angle_rad);
-        }
-        if let Some(air) = &inputs.air_data {
-            self.estimate.airspeed_mps = air.airspeed_mps;
-            self.air = Some(*air);
-        }
-        let timeout_us = (config.nav_fix_timeout_s * 1.0e6) as u64;
-        let stale = match self.last_fix_time_us {
-            Some(t) => now_us.saturating_sub(t) > timeout_us,
-            None => true,
+    /// Back to [`Self::new`].
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    /// Compatibility with the former `MeasuredState::update`: one pass-through step with
+    /// the configuration's navigation parameters and fix timeout.
+    pub fn update(&mut self, inputs: &FswInputs, config: &crate::FswConfig) {
+        let params = NavParams {
+            mode: NavMode::PassThrough,
+            ..config.nav.clone()
         };
-        if stale {
-            self.stale_ticks = self.stale_ticks.saturating_add(1);
-        }
+        self.step(inputs, &params, config.nav_fix_timeout_s);
     }
 
-    /// A navigation fix has been received at least once.
+    fn reject(&mut self) {
+        self.filter_rejected = self.filter_rejected.saturating_add(1);
+    }
+
+    /// One tick: take this tick's samples (each at its own time of validity) and, in
+    /// filter mode, predict the position/velocity filter to the tick time.
+    pub fn step(&mut self, inputs: &FswInputs, nav_params: &NavParams, nav_fix_timeout_s: f32) {
+        self.mode = nav_params.mode;
+        self.measured.update(inputs, nav_fix_timeout_s);
+        self.pv_tuning = pos_vel_tuning(nav_params);
+        self.att_tuning = attitude_tuning(nav_params);
+        self.angle_sigma_rad = self.att_tuning.angle_sigma_rad;
+        let filter = self.mode == NavMode::Filter;
+        let pv = self.pv_tuning;
+        let tun = self.att_tuning;
+
+        // Gyro: the eq. 12.25 low-pass in both modes, then the payload propagation (before
+        // the attitude update of the same time).
+        if let Some(g) = &inputs.gyro {
+            let t = g.header.time_us;
+            let w = &g.omega_payload_body_radps;
+            let ok =
+                self.gyro_lpf.push(t, w, nav_params.gyro_cutoff_hz) && (!filter || self.payload.push_gyro(t, w, &tun));
+            if !ok {
+                self.reject();
+            }
+        }
+        if !filter {
+            return;
+        }
+
+        if let Some(fix) = &inputs.nav_fix {
+            if finite(&fix.position_ned_m) && finite(&fix.velocity_ned_mps) {
+                let t = fix.header.time_us;
+                self.pos_vel.predict_to(t, &pv);
+                if !self.pos_vel.update(t, &fix.position_ned_m, &fix.velocity_ned_mps, &pv) {
+                    self.reject();
+                }
+            }
+        }
+        self.pos_vel.predict_to(inputs.tick.header.time_us, &pv);
+
+        if let Some(att) = &inputs.attitude {
+            if passthrough::attitude_finite(att) {
+                let t = att.header.time_us;
+                if !self
+                    .canopy
+                    .update(t, &att.euler_canopy_rad, &att.omega_canopy_body_radps, &tun)
+                {
+                    self.reject();
+                }
+                if !self
+                    .canopy_rates
+                    .push(t, &att.omega_canopy_body_radps, nav_params.canopy_rate_cutoff_hz)
+                {
+                    self.reject();
+                }
+                if !self.payload.push_attitude(t, &att.euler_payload_rad, &tun) {
+                    self.reject();
+                }
+            }
+        }
+
+        if let Some(a) = &inputs.air_data {
+            if passthrough::air_finite(a) {
+                let u = [a.airspeed_mps, a.angle_of_attack_rad, a.sideslip_rad];
+                if !self.air.push(a.header.time_us, &u, nav_params.air_data_cutoff_hz) {
+                    self.reject();
+                }
+            }
+        }
+    }
+    /// Mode of the last step.
+    #[must_use]
+    pub fn mode(&self) -> NavMode {
+        self.mode
+    }
+
+    /// A (finite) navigation fix has been received at least once.
     #[must_use]
     pub fn has_fix(&self) -> bool {
-        self.last_fix_time_us.is_some()
+        self.measured.last_fix_time_us.is_some()
     }
 
-    /// Ticks counted stale so far.
+    /// Ticks counted stale so far (tick time more than the timeout after the last fix's
+    /// time of validity, or no fix yet).
     #[must_use]
     pub fn stale_ticks(&self) -> u32 {
-        self.stale_ticks
+        self.measured.stale_ticks
     }
 
-    /// The state the on-board model needs, from the latest attitude, air data and fix
-    /// (each held until the next sample); `None` until all three have arrived.
+    /// Samples ignored since start (non-finite fields, or a filter step that would have
+    /// produced a non-finite state).
+    #[must_use]
+    pub fn rejected_samples(&self) -> u32 {
+        self.measured.rejected.saturating_add(self.filter_rejected)
+    }
+
+    /// Current estimate (NaN where nothing is known yet).
+    #[must_use]
+    pub fn estimate(&self) -> NavEstimate {
+        if self.mode == NavMode::PassThrough {
+            return self.measured.estimate;
+        }
+        let mut e = NavEstimate::nan();
+        if let Some(axes) = self.pos_vel.axes() {
+            e.position_ned_m = [axes[0].position_m(), axes[1].position_m(), axes[2].position_m()];
+            e.velocity_ned_mps = [axes[0].x.y, axes[1].x.y, axes[2].x.y];
+        }
+        if let Some(c) = self.canopy.euler_rad() {
+            e.heading_rad = wrap_pi(c[2]);
+        }
+        if let Some(a) = self.air.value() {
+            e.airspeed_mps = a[0];
+        }
+        e
+    }
+
+    /// The state the on-board model needs; `None` until attitude, air data and a fix have
+    /// all arrived. Filter mode: filtered canopy and payload angles, canopy rates (as
+    /// measured unless a rate cut-off is set), bias-compensated payload gyro rates (the
+    /// attitude sample's payload rates until the first gyro sample), filtered air data,
+    /// altitude from the position filter.
     #[must_use]
     pub fn model_state(&self) -> Option<ModelState> {
-        let att = self.attitude.as_ref()?;
-        let air = self.air.as_ref()?;
-        let altitude_m = self.altitude_m?;
-        // Body-axis air velocity of P from airspeed, α and β (inverse of 9.46–9.47).
-        let (sa, ca) = libm::sincosf(air.angle_of_attack_rad);
-        let (sb, cb) = libm::sincosf(air.sideslip_rad);
-        let v = air.airspeed_mps;
+        if self.mode == NavMode::PassThrough {
+            return self.measured.model_state();
+        }
+        let canopy = self.canopy.euler_rad()?;
+        let rates = self.canopy_rates.value()?;
+        let payload = self.payload.euler_rad()?;
+        let air = self.air.value()?;
+        let axes = self.pos_vel.axes()?;
+        let omega_payload = match self.payload.compensated_rate_radps() {
+            Some(w) => w,
+            None => self.measured.attitude?.omega_payload_body_radps,
+        };
         Some(ModelState {
-            altitude_m,
-            euler_canopy_rad: att.euler_canopy_rad,
-            omega_canopy_radps: att.omega_canopy_body_radps,
-            euler_payload_rad: att.euler_payload_rad,
-            omega_payload_radps: att.omega_payload_body_radps,
-            air_velocity_canopy_body_mps: [v * ca * cb, v * sb, v * sa * cb],
-            heading_continuous_rad: self.heading_continuous_rad,
+            altitude_m: -axes[2].position_m(),
+            euler_canopy_rad: wrap_psi(canopy),
+            omega_canopy_radps: rates,
+            euler_payload_rad: wrap_psi(payload),
+            omega_payload_radps: omega_payload,
+            air_velocity_canopy_body_mps: passthrough::air_velocity_body(air[0], air[1], air[2]),
+            heading_continuous_rad: canopy[2],
         })
     }
 
     /// [rad] latest measured left, right pulley angle (`None` before the first sample).
     #[must_use]
     pub fn pulley_angles_rad(&self) -> Option<[f32; 2]> {
-        self.pulley_angle_rad
+        self.measured.pulley_angle_rad
     }
 
-    /// Current estimate.
+    /// Per-axis (N, E, D) covariance of [p, v, a] ([m², m²/s, …]) of the position filter;
+    /// `None` before the first fix or in pass-through.
     #[must_use]
-    pub fn estimate(&self) -> NavEstimate {
-        self.estimate
+    pub fn axis_covariance(&self) -> Option<[Matrix3<f32>; 3]> {
+        if self.mode == NavMode::PassThrough {
+            return None;
+        }
+        self.pos_vel.axes().map(|a| [a[0].p, a[1].p, a[2].p])
+    }
+
+    /// Covariance of [p_N, p_E, p_D, v_N, v_E, v_D] ([m²], [m²/s], [m²/s²]); cross-axis
+    /// blocks are exactly zero (decoupled axes). In pass-through: diag(σ_p², σ_v²) of the
+    /// fix (the measurement is the estimate). `None` before the first fix.
+    #[must_use]
+    pub fn position_velocity_covariance(&self) -> Option<Matrix6<f32>> {
+        if !self.has_fix() {
+            return None;
+        }
+        let c = match self.axis_covariance() {
+            // Row/column r of [pN, pE, pD, vN, vE, vD] is axis r % 3, component r / 3.
+            Some(axes) => Matrix6::from_fn(|r, k| match (axes.get(r % 3), r % 3 == k % 3) {
+                (Some(a), true) => a.get((r / 3, k / 3)).copied().unwrap_or(0.0),
+                _ => 0.0,
+            }),
+            None => {
+                let (sp, sv) = (self.pv_tuning.position_sigma_m, self.pv_tuning.velocity_sigma_mps);
+                Matrix6::from_diagonal(&nalgebra::Vector6::new(
+                    sp * sp,
+                    sp * sp,
+                    sp * sp,
+                    sv * sv,
+                    sv * sv,
+                    sv * sv,
+                ))
+            }
+        };
+        Some(c)
+    }
+
+    /// Normalised estimation error squared of [pos; vel] against a truth
+    /// ([m] NED position, [m/s] NED ground velocity of C, f64 as the plant has them): Σ_axes eᵢᵀ Pᵢ⁻¹ eᵢ over the
+    /// per-axis 2×2 blocks (= eᵀ P⁻¹ e with the 6×6 covariance). Chi-square with 6 dof when
+    /// the filter is consistent. `None` before the first fix, in pass-through or when a
+    /// block is singular.
+    #[must_use]
+    pub fn nees_position_velocity(&self, truth_pos_ned_m: &[f64; 3], truth_vel_ned_mps: &[f64; 3]) -> Option<f32> {
+        if self.mode == NavMode::PassThrough {
+            return None;
+        }
+        let axes = self.pos_vel.axes()?;
+        let mut nees = 0.0;
+        for ((a, tp), tv) in axes.iter().zip(truth_pos_ned_m.iter()).zip(truth_vel_ned_mps.iter()) {
+            let p = nalgebra::Matrix2::new(a.p.m11, a.p.m12, a.p.m21, a.p.m22);
+            // Error in f64 (no rounding of the 40 km position), then f32.
+            let e = nalgebra::Vector2::new((a.position_f64_m() - tp) as f32, (f64::from(a.x.y) - tv) as f32);
+            nees += e.dot(&(p.try_inverse()? * e));
+        }
+        nees.is_finite().then_some(nees)
+    }
+
+    /// [m] NED position σ (NaN before the first fix).
+    #[must_use]
+    pub fn position_sigma_m(&self) -> [f32; 3] {
+        self.position_velocity_covariance()
+            .map_or([f32::NAN; 3], |c| sqrt3([c.m11, c.m22, c.m33]))
+    }
+
+    /// [m/s] NED velocity σ (NaN before the first fix).
+    #[must_use]
+    pub fn velocity_sigma_mps(&self) -> [f32; 3] {
+        self.position_velocity_covariance()
+            .map_or([f32::NAN; 3], |c| sqrt3([c.m44, c.m55, c.m66]))
+    }
+
+    /// [m/s²] NED acceleration estimate of C (NaN before the first fix or in pass-through).
+    #[must_use]
+    pub fn acceleration_ned_mps2(&self) -> [f32; 3] {
+        match (self.mode, self.pos_vel.axes()) {
+            (NavMode::Filter, Some(a)) => [a[0].x.z, a[1].x.z, a[2].x.z],
+            _ => [f32::NAN; 3],
+        }
+    }
+
+    /// Normalised innovation squared of the last fused fix (6 dof; NaN before the second fix).
+    #[must_use]
+    pub fn fix_nis(&self) -> f32 {
+        self.pos_vel.last_nis()
+    }
+
+    /// [rad] canopy [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
+    #[must_use]
+    pub fn canopy_euler_rad(&self) -> Option<[f32; 3]> {
+        match self.mode {
+            NavMode::PassThrough => self.measured.attitude.map(|a| a.euler_canopy_rad),
+            NavMode::Filter => self.canopy.euler_rad().map(wrap_psi),
+        }
+    }
+
+    /// [rad] canopy [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
+    #[must_use]
+    pub fn canopy_euler_sigma_rad(&self) -> [f32; 3] {
+        match self.mode {
+            NavMode::PassThrough if self.measured.attitude.is_some() => [self.angle_sigma_rad; 3],
+            NavMode::Filter if self.canopy.euler_rad().is_some() => sqrt3(self.canopy.variance_rad2()),
+            _ => [f32::NAN; 3],
+        }
+    }
+
+    /// [rad] payload [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
+    #[must_use]
+    pub fn payload_euler_rad(&self) -> Option<[f32; 3]> {
+        match self.mode {
+            NavMode::PassThrough => self.measured.attitude.map(|a| a.euler_payload_rad),
+            NavMode::Filter => self.payload.euler_rad().map(wrap_psi),
+        }
+    }
+
+    /// [rad] payload [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
+    #[must_use]
+    pub fn payload_euler_sigma_rad(&self) -> [f32; 3] {
+        match self.mode {
+            NavMode::PassThrough if self.measured.attitude.is_some() => [self.angle_sigma_rad; 3],
+            NavMode::Filter if self.payload.euler_rad().is_some() => {
+                let c = self.payload.covariance();
+                sqrt3([c.m11, c.m22, c.m33])
+            }
+            _ => [f32::NAN; 3],
+        }
+    }
+
+    /// [rad/s] payload body rates ω_f out of the thesis eq. 12.25 gyro low-pass (raw gyro
+    /// scale: includes (1 + χ_g) and the bias); `None` before the first gyro sample.
+    #[must_use]
+    pub fn payload_gyro_filtered_radps(&self) -> Option<[f32; 3]> {
+        self.gyro_lpf.value()
+    }
+
+    /// [rad/s] payload gyro-bias estimate, body axes (zero in pass-through / before the
+    /// first attitude sample).
+    #[must_use]
+    pub fn gyro_bias_radps(&self) -> [f32; 3] {
+        match self.mode {
+            NavMode::Filter => self.payload.bias_radps(),
+            NavMode::PassThrough => [0.0; 3],
+        }
+    }
+
+    /// [rad/s] σ of the gyro-bias estimate (NaN in pass-through / before the first sample).
+    #[must_use]
+    pub fn gyro_bias_sigma_radps(&self) -> [f32; 3] {
+        match (self.mode, self.payload.euler_rad()) {
+            (NavMode::Filter, Some(_)) => {
+                let c = self.payload.covariance();
+                sqrt3([c.m44, c.m55, c.m66])
+            }
+            _ => [f32::NAN; 3],
+        }
+    }
+
+    /// [m/s, rad, rad] airspeed, α, β as handed to the model (filtered in filter mode,
+    /// latest sample in pass-through); `None` before the first air-data sample.
+    #[must_use]
+    pub fn air_data(&self) -> Option<[f32; 3]> {
+        match self.mode {
+            NavMode::PassThrough => self
+                .measured
+                .air
+                .map(|a| [a.airspeed_mps, a.angle_of_attack_rad, a.sideslip_rad]),
+            NavMode::Filter => self.air.value(),
+        }
+    }
+
+    /// Uncertainty and health of this tick.
+    #[must_use]
+    pub fn telemetry(&self) -> NavTelemetry {
+        NavTelemetry {
+            mode: self.mode,
+            position_sigma_m: self.position_sigma_m(),
+            velocity_sigma_mps: self.velocity_sigma_mps(),
+            canopy_euler_sigma_rad: self.canopy_euler_sigma_rad(),
+            payload_euler_sigma_rad: self.payload_euler_sigma_rad(),
+            gyro_bias_radps: self.gyro_bias_radps(),
+            fix_nis: self.fix_nis(),
+            rejected_samples: self.rejected_samples(),
+        }
     }
 }
