@@ -1,6 +1,6 @@
 //! Assembling one tick's inputs from decoded bus messages.
 
-use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TickSync};
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TickSync, WheelTelemetry};
 
 /// Message counters carried into telemetry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -25,6 +25,8 @@ pub struct FswInputs {
     pub air_data: Option<AirData>,
     /// Motor telemetry.
     pub motor: Option<MotorTelemetry>,
+    /// Reaction-wheel telemetry.
+    pub wheels: Option<WheelTelemetry>,
     /// Tick boundary (time of this step).
     pub tick: TickSync,
     /// Counters since start.
@@ -95,6 +97,10 @@ impl InputAssembler {
                     && all_finite(&m.motor_current_a) =>
             {
                 self.pending.motor = Some(*m);
+                true
+            }
+            BusMessage::Wheels(m) if m.valid && all_finite(&m.wheel_momentum_nms) => {
+                self.pending.wheels = Some(*m);
                 true
             }
             BusMessage::Tick(t) => {

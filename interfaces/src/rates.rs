@@ -25,6 +25,8 @@ pub const NAV_FIX_RATE_HZ: u32 = 10;
 pub const AIR_DATA_RATE_HZ: u32 = 50;
 /// [Hz] Motor telemetry (pulley angle, current) rate.
 pub const MOTOR_TELEMETRY_RATE_HZ: u32 = 100;
+/// [Hz] Reaction-wheel telemetry (wheel momenta) rate.
+pub const WHEEL_TELEMETRY_RATE_HZ: u32 = 100;
 /// [Hz] Actuator command rate (one per fsw tick).
 pub const ACTUATOR_COMMAND_RATE_HZ: u32 = FSW_RATE_HZ;
 /// [Hz] Flight-software telemetry rate (one per fsw tick).
@@ -46,5 +48,6 @@ const _: () = {
     assert!(FSW_RATE_HZ.is_multiple_of(NAV_FIX_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(AIR_DATA_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(MOTOR_TELEMETRY_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(WHEEL_TELEMETRY_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(TRUTH_LOG_RATE_HZ));
 };

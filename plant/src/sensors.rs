@@ -3,8 +3,9 @@
 
 use interfaces::rates::{
     ticks_per_sample, AIR_DATA_RATE_HZ, ATTITUDE_RATE_HZ, GYRO_RATE_HZ, MOTOR_TELEMETRY_RATE_HZ, NAV_FIX_RATE_HZ,
+    WHEEL_TELEMETRY_RATE_HZ,
 };
-use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, MotorTelemetry, NavFix};
+use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, Header, MotorTelemetry, NavFix, WheelTelemetry};
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -88,6 +89,7 @@ struct Seq {
     nav: u32,
     air: u32,
     motor: u32,
+    wheels: u32,
 }
 
 /// All plant sensors.
@@ -245,6 +247,22 @@ impl Sensors {
                 valid: true,
             }));
             self.seq.motor = self.seq.motor.wrapping_add(1);
+        }
+
+        // Wheel tachometers (exact momenta), only when reaction wheels fly.
+        let wheels =
+            plant.model().params().attitude_actuator.kind == crate::attitude::AttitudeActuatorKind::ReactionWheels;
+        if due(WHEEL_TELEMETRY_RATE_HZ) && wheels {
+            let h = plant.wheel_momentum_nms();
+            out.push(BusMessage::Wheels(WheelTelemetry {
+                header: Header {
+                    seq: self.seq.wheels,
+                    time_us,
+                },
+                wheel_momentum_nms: [h[0] as f32, h[1] as f32, h[2] as f32],
+                valid: true,
+            }));
+            self.seq.wheels = self.seq.wheels.wrapping_add(1);
         }
     }
 }

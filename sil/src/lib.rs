@@ -2,7 +2,9 @@
 //! joined by crossbeam channels carrying postcard frames; MCAP recording and review.
 #![warn(missing_docs)]
 
+pub mod dispersion;
 pub mod log;
+pub mod monte_carlo;
 pub mod run;
 pub mod scenario;
 pub mod series;

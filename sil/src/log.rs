@@ -4,7 +4,7 @@
 //! - Metadata record `sil` ([`METADATA_NAME`], first record after the header): the run's
 //!   [`LogMetadata`] as a string map (scenario name and exact TOML, seed, schema version,
 //!   every rate of `interfaces::rates`, crate versions, git revision, mode).
-//! - One channel per [`Topic`] (in [`Topic::ALL`] order, channel ids 1..=8), message
+//! - One channel per [`Topic`] (in [`Topic::ALL`] order, channel ids 1..=12), message
 //!   encoding [`FRAME_ENCODING`]: each message is the exact wire frame,
 //!   `COBS(postcard(BusMessage) ++ CRC-32) ++ 0x00`, as it crossed the bus. Schema name is
 //!   [`Topic::type_name`], schema encoding [`FRAME_SCHEMA_ENCODING`], schema data a short
@@ -73,6 +73,7 @@ pub fn rates_table() -> Vec<(String, String)> {
         NAV_FIX_RATE_HZ,
         AIR_DATA_RATE_HZ,
         MOTOR_TELEMETRY_RATE_HZ,
+        WHEEL_TELEMETRY_RATE_HZ,
         ACTUATOR_COMMAND_RATE_HZ,
         FSW_TELEMETRY_RATE_HZ,
         TRUTH_LOG_RATE_HZ,

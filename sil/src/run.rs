@@ -382,6 +382,10 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         voltage_sign_changes: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).0,
         voltage_saturated_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).1,
         settled_time_s: p.acc.voltage_activity(interfaces::rates::FSW_DT_S).2,
+        camera_alpha_x_max_mrad: p.acc.attitude_extremes().0[0],
+        camera_alpha_y_max_mrad: p.acc.attitude_extremes().0[1],
+        payload_rate_max_mradps: p.acc.attitude_extremes().1,
+        control_torque_max_nm: p.acc.attitude_extremes().2,
         nav_position_error_max_m: p.est.nav_error_max().0,
         nav_velocity_error_max_mps: p.est.nav_error_max().1,
         nav_heading_error_max_deg: p.est.nav_error_max().2,
@@ -500,6 +504,7 @@ impl PlantSide {
         let truth = self.truth;
         let sample_series = self.tick.is_multiple_of(u64::from(FSW_RATE_HZ / SERIES_RATE_HZ));
         let mut command = None;
+        let mut torque = None;
         let (mut telemetry, mut nav, mut atmosphere) = (None, None, None);
         for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
             let msg = wire::decode(frame).map_err(|error| RunError::BadFrame { time_s, error })?;
@@ -507,6 +512,7 @@ impl PlantSide {
             match &msg {
                 BusMessage::Actuator(c) => command = Some(*c),
                 BusMessage::Nav(n) => nav = Some(*n),
+                BusMessage::PayloadTorque(c) => torque = Some(*c),
                 BusMessage::Atmosphere(a) => atmosphere = Some(*a),
                 BusMessage::Telemetry(t) => {
                     telemetry = Some(*t);
@@ -545,6 +551,10 @@ impl PlantSide {
         }
         let command = command.ok_or(RunError::MissingCommand { time_s })?;
         self.plant.apply_command(&command);
+        if let Some(c) = torque {
+            self.plant
+                .apply_payload_torque_command(c.torque_payload_body_nm.map(f64::from), c.valid);
+        }
 
         if self.tick.is_multiple_of(u64::from(FSW_RATE_HZ / TRUTH_LOG_RATE_HZ)) {
             self.recorder.truth(time_us, &truth);

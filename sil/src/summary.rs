@@ -75,6 +75,15 @@ pub struct Summary {
     pub voltage_saturated_time_s: f64,
     /// [s] time counted as settled for the two voltage figures.
     pub settled_time_s: f64,
+    /// [mrad] largest |camera pointing angle α_x| (12.32) after the first 20 s.
+    pub camera_alpha_x_max_mrad: f64,
+    /// [mrad] largest |α_y| (12.33) after the first 20 s.
+    pub camera_alpha_y_max_mrad: f64,
+    /// [mrad/s] largest payload body rate |p|, |q| or |r| (as thesis 12.60) after the
+    /// first 20 s.
+    pub payload_rate_max_mradps: f64,
+    /// [N·m] largest payload control torque on one axis after the first 20 s.
+    pub control_torque_max_nm: f64,
     /// [m] largest |position error| of the on-board estimate of C.
     pub nav_position_error_max_m: Option<f64>,
     /// [m/s] largest |ground-velocity error| of the on-board estimate.
@@ -165,6 +174,9 @@ pub struct Accumulator {
     max_abs_roll_deg: f64,
     max_abs_yaw_deg: f64,
     max_abs_beta_deg: f64,
+    camera_alpha_max_mrad: [f64; 2],
+    payload_rate_max_mradps: f64,
+    control_torque_max_nm: f64,
 }
 
 /// [s] samples before this time are left out of the means (the release transient).
@@ -252,6 +264,28 @@ impl Accumulator {
         self.max_abs_roll_deg = self.max_abs_roll_deg.max(roll);
         self.max_abs_yaw_deg = self.max_abs_yaw_deg.max(yaw);
         self.max_abs_beta_deg = self.max_abs_beta_deg.max(truth.beta_deg.abs());
+        if truth.time_s >= ATTITUDE_SETTLE_S {
+            self.camera_alpha_max_mrad[0] = self.camera_alpha_max_mrad[0].max(truth.camera_alpha_x_rad.abs() * 1e3);
+            self.camera_alpha_max_mrad[1] = self.camera_alpha_max_mrad[1].max(truth.camera_alpha_y_rad.abs() * 1e3);
+            let w = truth.omega_payload_body_dps;
+            let rate = w[0].abs().max(w[1].abs()).max(w[2].abs()).to_radians() * 1e3;
+            self.payload_rate_max_mradps = self.payload_rate_max_mradps.max(rate);
+            let t = truth.payload_control_torque_nm;
+            let torque = t[0].abs().max(t[1].abs()).max(t[2].abs());
+            self.control_torque_max_nm = self.control_torque_max_nm.max(torque);
+        }
+    }
+
+    /// Camera pointing, payload rate and control torque maxima after
+    /// [`ATTITUDE_SETTLE_S`]: ([|α_x|, |α_y|] [mrad], |ω_B| [mrad/s], largest |τ| on one
+    /// axis [N·m]).
+    #[must_use]
+    pub fn attitude_extremes(&self) -> ([f64; 2], f64, f64) {
+        (
+            self.camera_alpha_max_mrad,
+            self.payload_rate_max_mradps,
+            self.control_torque_max_nm,
+        )
     }
 
     /// [deg] largest |β|.

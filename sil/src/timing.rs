@@ -57,6 +57,8 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
         }
         if let Some(o) = out {
             plant.apply_command(&o.actuator);
+            let c = o.payload_torque;
+            plant.apply_payload_torque_command(c.torque_payload_body_nm.map(f64::from), c.valid);
         }
         if advance_one_tick(&mut plant)? && sc.stop.stop_at_touchdown {
             break;

@@ -180,8 +180,8 @@ fn layout_channels_schemas_and_encodings() {
             _ => {}
         }
     }
-    assert_eq!(schema_ids, (1..=9).collect::<Vec<u16>>());
-    assert_eq!(channel_ids, (1..=9).collect::<Vec<u16>>());
+    assert_eq!(schema_ids, (1..=13).collect::<Vec<u16>>());
+    assert_eq!(channel_ids, (1..=13).collect::<Vec<u16>>());
     // The footer's summary CRC matches the reordered summary section.
     let footer = mcap::read::footer(&bytes).unwrap();
     let footer_crc_end = bytes.len() - 8 - 4;

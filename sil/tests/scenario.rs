@@ -55,7 +55,10 @@ fn ballistic_has_the_thesis_values() {
     assert!(s.plant.sensors.perfect_sensors);
     assert_eq!(s.plant.geometry.span_m, 3.07);
 
-    assert_eq!(s.fsw, FswSection::default());
+    // Defaults except the pass-through navigation of the thesis' perfect-sensor set-up.
+    let mut fsw = FswSection::default();
+    fsw.nav.mode = fsw::nav::NavMode::PassThrough;
+    assert_eq!(s.fsw, fsw);
     assert_eq!(s.fsw.nav_fix_timeout_s, 0.5);
 
     assert_eq!(

@@ -1,0 +1,978 @@
+//! Monte Carlo campaigns: many runs of one scenario, each with its own seed and dispersed
+//! parameters, in parallel; sharding over machines and merging the shards.
+//!
+//! - **Seeds**: run `k` of a campaign with base seed `S` flies with [`run_seed`]`(S, k)`
+//!   = SplitMix64's output for the state `S ^ k·0x9E3779B97F4A7C15` (documented in
+//!   `campaign.json`), the seed of its noise streams and of its dispersion draws.
+//! - **Files** in the campaign directory: `campaign.json` ([`Campaign`]), `scenario.toml`
+//!   (the exact source), `runs/run_KKKKK.json` ([`RunRecord`]), `runs/run_KKKKK.series.csv`
+//!   (the run's 1 Hz series), `aggregate.json` and `curves.csv`.
+//! - **Aggregates** are always computed by [`write_aggregate`] from the run files on disk,
+//!   read in run-index order, so one machine and a merge of shards give the same bytes.
+//!   Floats are written in shortest round-trip form (serde_json's), NaN as `NaN` in CSV.
+//!   A shard's directory holds the aggregate of its own runs; `mc-merge` writes the whole.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::dispersion::{self, DrawnValue};
+use crate::run::{run, RunOptions};
+use crate::scenario::LoadedScenario;
+use crate::series::{Series, CHANNELS, SERIES_RATE_HZ};
+
+/// SplitMix64's increment, the golden ratio in 64 bits.
+pub const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// Version tag of the campaign files.
+pub const FORMAT: &str = "sil-monte-carlo/1";
+
+/// How a run's seed is derived (recorded in `campaign.json`).
+pub const SEED_DERIVATION: &str =
+    "splitmix64(base_seed ^ index * 0x9e3779b97f4a7c15): z = state + 0x9e3779b97f4a7c15; z = (z ^ z >> 30) * 0xbf58476d1ce4e5b9; z = (z ^ z >> 27) * 0x94d049bb133111eb; seed = z ^ z >> 31 (wrapping u64)";
+
+/// Seed of run `index` of a campaign with base seed `base`: one SplitMix64 output for the
+/// state `base ^ index·GOLDEN_GAMMA` (wrapping). Stable: part of the campaign format.
+///
+/// ```
+/// assert_eq!(sil::monte_carlo::run_seed(0, 0), 0xE220_A839_7B1D_CDAF);
+/// ```
+#[must_use]
+pub fn run_seed(base: u64, index: u64) -> u64 {
+    let mut z = (base ^ index.wrapping_mul(GOLDEN_GAMMA)).wrapping_add(GOLDEN_GAMMA);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// `--shard I/N`: this machine runs the indices ≡ I (mod N).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// I, 0 ≤ I < N.
+    pub index: u64,
+    /// N ≥ 1.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole campaign.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Run `i` belongs to this shard.
+    #[must_use]
+    pub fn holds(&self, i: u64) -> bool {
+        i % self.count == self.index
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad =
+            || format!("`{s}` is not a shard: write I/N with 0 ≤ I < N, e.g. 0/4 (Slurm: $SLURM_ARRAY_TASK_ID/N)");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: u64 = i.trim().parse().map_err(|_| bad())?;
+        let count: u64 = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// `campaign.json`: what the campaign (or this shard of it) is.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Campaign {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// FNV-1a 64 of the scenario source, hex.
+    pub scenario_fnv1a64: String,
+    /// The exact scenario source (also in `scenario.toml`).
+    pub scenario_source: String,
+    /// `--seed`.
+    pub base_seed: u64,
+    /// First run index (`--first-run`).
+    pub first_run: u64,
+    /// Number of runs of the campaign (all shards): indices first_run .. first_run + runs.
+    pub runs: u64,
+    /// This directory's shard; 0/1 for a whole (or merged) campaign.
+    pub shard: Shard,
+    /// [`SEED_DERIVATION`].
+    pub seed_derivation: String,
+}
+
+impl Campaign {
+    /// The campaign of `loaded` with these parameters.
+    #[must_use]
+    pub fn new(loaded: &LoadedScenario, base_seed: u64, first_run: u64, runs: u64, shard: Shard) -> Self {
+        Self {
+            format: FORMAT.to_owned(),
+            scenario: loaded.scenario.meta.name.clone(),
+            scenario_fnv1a64: format!("{:016x}", fnv1a64(loaded.source.as_bytes())),
+            scenario_source: loaded.source.clone(),
+            base_seed,
+            first_run,
+            runs,
+            shard,
+            seed_derivation: SEED_DERIVATION.to_owned(),
+        }
+    }
+
+    /// Run indices of the whole campaign.
+    pub fn indices(&self) -> std::ops::Range<u64> {
+        self.first_run..self.first_run.saturating_add(self.runs)
+    }
+
+    /// Run indices of this directory's shard, ascending.
+    #[must_use]
+    pub fn shard_indices(&self) -> Vec<u64> {
+        self.indices().filter(|&i| self.shard.holds(i)).collect()
+    }
+
+    /// Differences that make `other` a different campaign (the shard aside).
+    #[must_use]
+    pub fn differences(&self, other: &Campaign) -> Vec<String> {
+        let mut d = Vec::new();
+        let mut cmp = |what: &str, a: String, b: String| {
+            if a != b {
+                d.push(format!("{what} {a} vs {b}"));
+            }
+        };
+        cmp("format", self.format.clone(), other.format.clone());
+        cmp("scenario", self.scenario.clone(), other.scenario.clone());
+        cmp(
+            "scenario source (FNV-1a)",
+            self.scenario_fnv1a64.clone(),
+            other.scenario_fnv1a64.clone(),
+        );
+        let same_hash_other_source =
+            self.scenario_fnv1a64 == other.scenario_fnv1a64 && self.scenario_source != other.scenario_source;
+        cmp(
+            "scenario source",
+            "(same FNV-1a)".to_owned(),
+            if same_hash_other_source {
+                "(other text)"
+            } else {
+                "(same FNV-1a)"
+            }
+            .to_owned(),
+        );
+        cmp("base seed", self.base_seed.to_string(), other.base_seed.to_string());
+        cmp("first run", self.first_run.to_string(), other.first_run.to_string());
+        cmp("runs", self.runs.to_string(), other.runs.to_string());
+        cmp(
+            "shard count",
+            self.shard.count.to_string(),
+            other.shard.count.to_string(),
+        );
+        cmp(
+            "seed derivation",
+            self.seed_derivation.clone(),
+            other.seed_derivation.clone(),
+        );
+        d
+    }
+}
+
+/// FNV-1a, 64 bits.
+#[must_use]
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// `runs/run_KKKKK.json`: one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run index.
+    pub index: u64,
+    /// The run's seed ([`run_seed`]): `sil run --seed` with it flies the same noise.
+    pub seed: u64,
+    /// Dispersed values, in declaration order.
+    pub dispersed: Vec<DrawnValue>,
+    /// The run's summary (`sil run`'s, without the wall-clock time); null if it failed.
+    pub summary: Option<serde_json::Value>,
+    /// Why the run failed; null if it flew.
+    pub error: Option<String>,
+}
+
+/// Path of run `index`'s record.
+#[must_use]
+pub fn record_path(dir: &Path, index: u64) -> PathBuf {
+    dir.join("runs").join(format!("run_{index:05}.json"))
+}
+
+/// Path of run `index`'s series.
+#[must_use]
+pub fn series_path(dir: &Path, index: u64) -> PathBuf {
+    dir.join("runs").join(format!("run_{index:05}.series.csv"))
+}
+
+/// A float in shortest round-trip form (`NaN`, `inf`, `-inf` for the others).
+#[must_use]
+pub fn fmt_f64(x: f64) -> String {
+    if x.is_finite() {
+        serde_json::to_string(&x).unwrap_or_else(|_| format!("{x:?}"))
+    } else if x.is_nan() {
+        "NaN".to_owned()
+    } else if x > 0.0 {
+        "inf".to_owned()
+    } else {
+        "-inf".to_owned()
+    }
+}
+
+fn series_header() -> String {
+    let mut h = String::from("time_s");
+    for c in CHANNELS {
+        h.push(',');
+        h.push_str(c);
+    }
+    h
+}
+
+/// A series as CSV: `time_s` then [`CHANNELS`], one row per sample.
+#[must_use]
+pub fn series_csv(series: &Series) -> String {
+    let mut s = series_header();
+    s.push('\n');
+    for row in &series.rows {
+        s.push_str(&fmt_f64(row.time_s));
+        for v in row.values {
+            s.push(',');
+            s.push_str(&fmt_f64(v));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Rows of a series CSV written by [`series_csv`]: (time, values).
+fn read_series(path: &Path) -> Result<Vec<(f64, Vec<f64>)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        format!(
+            "cannot read {}: {e}\n  = help: every run that flew has its series file beside its record",
+            path.display()
+        )
+    })?;
+    let mut lines = text.lines();
+    if lines.next() != Some(series_header().as_str()) {
+        return Err(format!(
+            "{}:1: unexpected header (expected `{}`)\n  = help: the file was not written by this version of sil; re-run the campaign",
+            path.display(),
+            series_header()
+        ));
+    }
+    let mut rows = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let fields: Result<Vec<f64>, _> = line.split(',').map(str::parse::<f64>).collect();
+        match fields {
+            Ok(f) if f.len() == CHANNELS.len() + 1 => rows.push((f[0], f[1..].to_vec())),
+            _ => {
+                return Err(format!(
+                    "{}:{}: not a row of {} numbers\n  = help: the file is damaged; re-run this run",
+                    path.display(),
+                    n + 2,
+                    CHANNELS.len() + 1
+                ))
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// How to run a campaign.
+#[derive(Debug, Clone)]
+pub struct CampaignOptions {
+    /// Base seed.
+    pub base_seed: u64,
+    /// First run index.
+    pub first_run: u64,
+    /// Number of runs (all shards).
+    pub runs: u64,
+    /// This machine's shard.
+    pub shard: Shard,
+    /// Parallel runs.
+    pub jobs: usize,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+    /// Replace a directory that holds another campaign.
+    pub force: bool,
+}
+
+/// What a campaign (or a merge) did: per run (index, seed, error), in index order.
+#[derive(Debug, Clone)]
+pub struct CampaignReport {
+    /// (index, seed, error if the run failed), ascending index.
+    pub runs: Vec<RunOutcome>,
+    /// The directory written.
+    pub out: PathBuf,
+}
+
+impl CampaignReport {
+    /// Indices of the failed runs.
+    #[must_use]
+    pub fn failed(&self) -> Vec<u64> {
+        self.runs.iter().filter(|r| r.2.is_some()).map(|r| r.0).collect()
+    }
+}
+
+fn io_err(what: &str, path: &Path, e: &std::io::Error) -> String {
+    format!(
+        "cannot {what} {}: {e}\n  = help: check that the directory is writable (or choose another --out)",
+        path.display()
+    )
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| io_err("write", path, &e))
+}
+
+/// Read `campaign.json` of `dir`.
+pub fn read_campaign(dir: &Path) -> Result<Campaign, String> {
+    let path = dir.join("campaign.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "cannot read {}: {e}\n  = help: give the --out directory of a `sil monte-carlo` run (it holds campaign.json and runs/)",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        format!(
+            "{}:{}:{}: not a campaign file: {e}\n  = help: the file was not written by this version of sil, or is damaged",
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })
+}
+
+fn campaign_json(c: &Campaign) -> String {
+    serde_json::to_string_pretty(c).unwrap_or_default() + "\n"
+}
+
+/// Prepare `dir` for `campaign`: create it and `runs/`, refuse (without `force`) a
+/// directory that holds another campaign, and remove the run files of a previous one.
+fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), String> {
+    if dir.join("campaign.json").exists() && !force {
+        if let Ok(old) = read_campaign(dir) {
+            let mut diff = old.differences(campaign);
+            if old.shard != campaign.shard {
+                diff.push(format!("shard {} vs {}", old.shard, campaign.shard));
+            }
+            if !diff.is_empty() {
+                return Err(format!(
+                    "{} holds another campaign ({})\n  = help: choose another --out, or pass --force to replace it",
+                    dir.display(),
+                    diff.join(", ")
+                ));
+            }
+        }
+    }
+    let runs = dir.join("runs");
+    std::fs::create_dir_all(&runs).map_err(|e| io_err("create the directory", &runs, &e))?;
+    let entries = std::fs::read_dir(&runs).map_err(|e| io_err("read the directory", &runs, &e))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        if run_file_index(&name.to_string_lossy()).is_some() {
+            let p = entry.path();
+            std::fs::remove_file(&p).map_err(|e| io_err("remove the old run file", &p, &e))?;
+        }
+    }
+    for f in ["aggregate.json", "curves.csv"] {
+        let p = dir.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| io_err("remove the old", &p, &e))?;
+        }
+    }
+    write_file(&dir.join("campaign.json"), &campaign_json(campaign))?;
+    write_file(&dir.join("scenario.toml"), &campaign.scenario_source)
+}
+
+/// `run_KKKKK.json` or `run_KKKKK.series.csv` → (index, is the record).
+fn run_file_index(name: &str) -> Option<(u64, bool)> {
+    let rest = name.strip_prefix("run_")?;
+    let (digits, record) = if let Some(d) = rest.strip_suffix(".series.csv") {
+        (d, false)
+    } else {
+        (rest.strip_suffix(".json")?, true)
+    };
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    Some((digits.parse().ok()?, record))
+}
+
+/// (index, seed, error if the run failed).
+pub type RunOutcome = (u64, u64, Option<String>);
+
+/// Fly one run and write its files.
+fn fly_one(
+    loaded: &LoadedScenario,
+    resolved: &[dispersion::Resolved],
+    base_seed: u64,
+    index: u64,
+    dir: &Path,
+) -> Result<RunOutcome, String> {
+    let seed = run_seed(base_seed, index);
+    let (dispersed, scenario) = dispersion::disperse(loaded, resolved, seed);
+    let outcome = scenario.and_then(|sc| {
+        run(
+            &sc,
+            &RunOptions {
+                seed,
+                out: None,
+                progress: false,
+                single_thread: true,
+            },
+        )
+        .map_err(|e| format!("the run failed: {e}"))
+    });
+    let (summary, error, series) = match outcome {
+        Ok(out) => {
+            let mut v = serde_json::to_value(&out.summary).map_err(|e| e.to_string())?;
+            if let serde_json::Value::Object(m) = &mut v {
+                // Wall-clock time: not a result (results are bit-identical).
+                m.remove("wall_time_s");
+            }
+            (Some(v), None, Some(out.series))
+        }
+        Err(e) => (None, Some(e), None),
+    };
+    let record = RunRecord {
+        index,
+        seed,
+        dispersed,
+        summary,
+        error: error.clone(),
+    };
+    if let Some(series) = &series {
+        write_file(&series_path(dir, index), &series_csv(series))?;
+    }
+    let text = serde_json::to_string_pretty(&record).map_err(|e| e.to_string())? + "\n";
+    write_file(&record_path(dir, index), &text)?;
+    Ok((index, seed, error))
+}
+
+/// Run a campaign (this machine's shard of it) into `options.out`, then write its
+/// aggregate. Individual run failures are recorded, not fatal.
+pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Result<CampaignReport, String> {
+    if options.runs == 0 {
+        return Err("--runs must be at least 1".to_owned());
+    }
+    let resolved =
+        dispersion::resolve_all(&loaded.scenario).map_err(|e| format!("{}: {}", loaded.origin, e.message))?;
+    let campaign = Campaign::new(
+        loaded,
+        options.base_seed,
+        options.first_run,
+        options.runs,
+        options.shard,
+    );
+    let indices = campaign.shard_indices();
+    if indices.is_empty() {
+        return Err(format!(
+            "shard {} of runs {}..{} holds no run\n  = help: use fewer shards than runs",
+            options.shard,
+            options.first_run,
+            options.first_run + options.runs
+        ));
+    }
+    prepare_dir(&options.out, &campaign, options.force)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.max(1))
+        .thread_name(|i| format!("mc-{i}"))
+        .build()
+        .map_err(|e| format!("cannot start {} worker threads: {e}", options.jobs))?;
+    let bar = progress_bar(options.progress, indices.len() as u64, &campaign.scenario);
+    let failed = AtomicU64::new(0);
+    let dir = options.out.as_path();
+    let results: Vec<Result<RunOutcome, String>> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let r = fly_one(loaded, &resolved, options.base_seed, i, dir);
+                if let Some(b) = &bar {
+                    if matches!(&r, Ok((_, _, Some(_))) | Err(_)) {
+                        failed.fetch_add(1, Ordering::Relaxed);
+                        b.set_message(format!("{} failed", failed.load(Ordering::Relaxed)));
+                    }
+                    b.inc(1);
+                }
+                r
+            })
+            .collect()
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let runs = results.into_iter().collect::<Result<Vec<_>, String>>()?;
+    write_aggregate(&options.out, &campaign)?;
+    Ok(CampaignReport {
+        runs,
+        out: options.out.clone(),
+    })
+}
+
+fn progress_bar(enabled: bool, len: u64, name: &str) -> Option<indicatif::ProgressBar> {
+    if !enabled {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    if bar.is_hidden() {
+        return None;
+    }
+    let style =
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs {msg} ({elapsed}, ETA {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
+    bar.set_style(style);
+    bar.set_prefix(name.to_owned());
+    Some(bar)
+}
+
+/// Statistics of one quantity over the runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stats {
+    /// Runs with a finite value.
+    pub count: u64,
+    /// Runs where it is null or NaN (not counted in the statistics).
+    pub skipped: u64,
+    /// Mean (null without values).
+    pub mean: Option<f64>,
+    /// Sample standard deviation, n − 1 (null with fewer than 2 values).
+    pub std: Option<f64>,
+    /// Smallest value.
+    pub min: Option<f64>,
+    /// Run index of the smallest value (the first such run).
+    pub min_run: Option<u64>,
+    /// Largest value.
+    pub max: Option<f64>,
+    /// Run index of the largest value (the first such run).
+    pub max_run: Option<u64>,
+}
+
+/// Statistics of (run index, value) pairs, in the order given (run-index order).
+#[must_use]
+pub fn stats(values: &[(u64, Option<f64>)]) -> Stats {
+    let ok: Vec<(u64, f64)> = values
+        .iter()
+        .filter_map(|&(i, v)| v.filter(|x| !x.is_nan()).map(|x| (i, x)))
+        .collect();
+    let n = ok.len();
+    let mean = (n > 0).then(|| ok.iter().map(|p| p.1).sum::<f64>() / n as f64);
+    let std = mean
+        .filter(|_| n > 1)
+        .map(|m| (ok.iter().map(|p| (p.1 - m) * (p.1 - m)).sum::<f64>() / (n - 1) as f64).sqrt());
+    let mut min: Option<(u64, f64)> = None;
+    let mut max: Option<(u64, f64)> = None;
+    for &(i, x) in &ok {
+        if min.is_none_or(|m| x < m.1) {
+            min = Some((i, x));
+        }
+        if max.is_none_or(|m| x > m.1) {
+            max = Some((i, x));
+        }
+    }
+    Stats {
+        count: n as u64,
+        skipped: (values.len() - n) as u64,
+        mean,
+        std,
+        min: min.map(|m| m.1),
+        min_run: min.map(|m| m.0),
+        max: max.map(|m| m.1),
+        max_run: max.map(|m| m.0),
+    }
+}
+
+/// `aggregate.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Aggregate {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// FNV-1a 64 of the scenario source.
+    pub scenario_fnv1a64: String,
+    /// Base seed.
+    pub base_seed: u64,
+    /// First run index.
+    pub first_run: u64,
+    /// Runs of the campaign (all shards).
+    pub runs: u64,
+    /// The shard aggregated here (0/1: the whole campaign, merged or not).
+    pub shard: Shard,
+    /// Runs aggregated here (the shard's).
+    pub runs_aggregated: u64,
+    /// Runs that flew.
+    pub runs_ok: u64,
+    /// Indices of the runs that failed (see their records' `error`).
+    pub failed_runs: Vec<u64>,
+    /// Every numeric summary key (booleans as 0/1), over the runs that flew.
+    pub summary: BTreeMap<String, Stats>,
+    /// Every dispersed key (the values flown), over all runs.
+    pub dispersed: BTreeMap<String, Stats>,
+}
+
+/// Read the run records of `campaign` (its shard: all runs of a whole or merged campaign)
+/// from `dir/runs`, in index order.
+pub fn read_records(dir: &Path, campaign: &Campaign) -> Result<Vec<RunRecord>, String> {
+    let mut out = Vec::with_capacity(campaign.runs as usize);
+    for i in campaign.shard_indices() {
+        let path = record_path(dir, i);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "cannot read {}: {e}\n  = help: the run is missing; re-run the campaign (or its shard)",
+                path.display()
+            )
+        })?;
+        let r: RunRecord = serde_json::from_str(&text).map_err(|e| {
+            format!(
+                "{}:{}:{}: not a run record: {e}\n  = help: the file is damaged; re-run this run",
+                path.display(),
+                e.line(),
+                e.column()
+            )
+        })?;
+        if r.index != i || r.seed != run_seed(campaign.base_seed, i) {
+            return Err(format!(
+                "{}: holds run {} with seed {}, expected run {i} with seed {}\n  = help: the file belongs to another campaign; re-run this run",
+                path.display(),
+                r.index,
+                r.seed,
+                run_seed(campaign.base_seed, i)
+            ));
+        }
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// Compute `aggregate.json` and `curves.csv` of the campaign in `dir` from its run files
+/// (read in run-index order) and write them. The one code path of both `monte-carlo` and
+/// `mc-merge`.
+pub fn write_aggregate(dir: &Path, campaign: &Campaign) -> Result<(), String> {
+    let records = read_records(dir, campaign)?;
+    let (aggregate, curves) = aggregate(dir, campaign, &records)?;
+    write_file(&dir.join("aggregate.json"), &aggregate)?;
+    write_file(&dir.join("curves.csv"), &curves)
+}
+
+/// Per time step and channel: sum, count, min, max of the finite values.
+#[derive(Clone, Copy)]
+struct Cell {
+    sum: f64,
+    n: u64,
+    min: f64,
+    max: f64,
+}
+
+/// The text of `aggregate.json` and `curves.csv` from the records (index order).
+fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(String, String), String> {
+    let mut summary: BTreeMap<String, Vec<(u64, Option<f64>)>> = BTreeMap::new();
+    let mut dispersed: BTreeMap<String, Vec<(u64, Option<f64>)>> = BTreeMap::new();
+    // Every key seen in any record, so that a key missing from a run counts as skipped.
+    for r in records {
+        if let Some(serde_json::Value::Object(m)) = &r.summary {
+            for (k, v) in m {
+                if k != "seed" && (v.is_number() || v.is_boolean() || v.is_null()) {
+                    summary.entry(k.clone()).or_default();
+                }
+            }
+        }
+        for d in &r.dispersed {
+            dispersed.entry(d.key.clone()).or_default();
+        }
+    }
+    for r in records {
+        if let Some(serde_json::Value::Object(m)) = &r.summary {
+            for (k, list) in &mut summary {
+                let v = m.get(k).and_then(|v| match v {
+                    serde_json::Value::Bool(b) => Some(f64::from(u8::from(*b))),
+                    other => other.as_f64(),
+                });
+                list.push((r.index, v));
+            }
+        }
+        for (k, list) in &mut dispersed {
+            list.push((r.index, r.dispersed.iter().find(|d| &d.key == k).map(|d| d.value)));
+        }
+    }
+    let failed_runs: Vec<u64> = records
+        .iter()
+        .filter(|r| r.summary.is_none())
+        .map(|r| r.index)
+        .collect();
+    let agg = Aggregate {
+        format: FORMAT.to_owned(),
+        scenario: campaign.scenario.clone(),
+        scenario_fnv1a64: campaign.scenario_fnv1a64.clone(),
+        base_seed: campaign.base_seed,
+        first_run: campaign.first_run,
+        runs: campaign.runs,
+        shard: campaign.shard,
+        runs_aggregated: records.len() as u64,
+        runs_ok: records.len() as u64 - failed_runs.len() as u64,
+        failed_runs,
+        summary: summary.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
+        dispersed: dispersed.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
+    };
+    let aggregate = serde_json::to_string_pretty(&agg).map_err(|e| e.to_string())? + "\n";
+
+    // Curves: per time step (row k at t = k / SERIES_RATE_HZ), over the runs that have it.
+    let empty = Cell {
+        sum: 0.0,
+        n: 0,
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+    };
+    let mut steps: Vec<(f64, u64, Vec<Cell>)> = Vec::new();
+    for r in records.iter().filter(|r| r.summary.is_some()) {
+        let rows = read_series(&series_path(dir, r.index))?;
+        for (k, (t, values)) in rows.iter().enumerate() {
+            let step = (t * f64::from(SERIES_RATE_HZ)).round();
+            if step != k as f64 {
+                return Err(format!(
+                    "{}:{}: time {t} s is not sample {k} of the {SERIES_RATE_HZ} Hz grid\n  = help: the file is damaged; re-run this run",
+                    series_path(dir, r.index).display(),
+                    k + 2
+                ));
+            }
+            if steps.len() <= k {
+                steps.push((*t, 0, vec![empty; CHANNELS.len()]));
+            }
+            let s = &mut steps[k];
+            s.1 += 1;
+            for (cell, &x) in s.2.iter_mut().zip(values) {
+                if !x.is_nan() {
+                    cell.sum += x;
+                    cell.n += 1;
+                    cell.min = cell.min.min(x);
+                    cell.max = cell.max.max(x);
+                }
+            }
+        }
+    }
+    let mut curves = String::from("time_s,runs");
+    for c in CHANNELS {
+        let _ = write!(curves, ",{c}_mean,{c}_min,{c}_max");
+    }
+    curves.push('\n');
+    for (t, runs, cells) in &steps {
+        let _ = write!(curves, "{},{runs}", fmt_f64(*t));
+        for c in cells {
+            if c.n == 0 {
+                curves.push_str(",NaN,NaN,NaN");
+            } else {
+                let _ = write!(
+                    curves,
+                    ",{},{},{}",
+                    fmt_f64(c.sum / c.n as f64),
+                    fmt_f64(c.min),
+                    fmt_f64(c.max)
+                );
+            }
+        }
+        curves.push('\n');
+    }
+    Ok((aggregate, curves))
+}
+
+/// Merge shard directories into `out`: check that they are the shards of one campaign,
+/// each present once, each with exactly its runs; copy the run files into `out/runs`;
+/// write `campaign.json` (shard 0/1) and the aggregate as one machine would.
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport, String> {
+    let Some(first_dir) = dirs.first() else {
+        return Err("give at least one shard directory".to_owned());
+    };
+    let campaigns: Vec<Campaign> = dirs.iter().map(|d| read_campaign(d)).collect::<Result<_, _>>()?;
+    let first = &campaigns[0];
+    for (d, c) in dirs.iter().zip(&campaigns).skip(1) {
+        let diff = first.differences(c);
+        if !diff.is_empty() {
+            return Err(format!(
+                "{} and {} are not shards of the same campaign: {}\n  = help: merge only the directories of one `sil monte-carlo` campaign (same scenario file, --seed, --first-run, --runs and shard count)",
+                first_dir.display(),
+                d.display(),
+                diff.join(", ")
+            ));
+        }
+    }
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let out_canon = canon(out);
+    let mut by_shard: BTreeMap<u64, &PathBuf> = BTreeMap::new();
+    for (d, c) in dirs.iter().zip(&campaigns) {
+        if canon(d) == out_canon {
+            return Err(format!(
+                "--out {} is one of the shard directories\n  = help: merge into a new directory",
+                out.display()
+            ));
+        }
+        if let Some(other) = by_shard.insert(c.shard.index, d) {
+            return Err(format!(
+                "shard {} is given twice: {} and {}\n  = help: give each shard's directory once",
+                c.shard,
+                other.display(),
+                d.display()
+            ));
+        }
+    }
+    let missing: Vec<String> = (0..first.shard.count)
+        .filter(|i| !by_shard.contains_key(i))
+        .map(|i| format!("{i}/{}", first.shard.count))
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "shard(s) {} of the campaign are missing\n  = help: give the directories of all {} shards",
+            missing.join(", "),
+            first.shard.count
+        ));
+    }
+    // Every shard holds exactly its runs (records and series of the runs that flew).
+    for (d, c) in dirs.iter().zip(&campaigns) {
+        let runs_dir = d.join("runs");
+        let entries = std::fs::read_dir(&runs_dir).map_err(|e| {
+            format!(
+                "cannot read the directory {}: {e}\n  = help: a shard directory holds campaign.json and runs/",
+                runs_dir.display()
+            )
+        })?;
+        let mut names: Vec<String> = entries
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        for name in &names {
+            if let Some((i, _)) = run_file_index(name) {
+                if !c.indices().contains(&i) || !c.shard.holds(i) {
+                    let owner = if c.indices().contains(&i) {
+                        format!("it belongs to shard {}/{}", i % c.shard.count, c.shard.count)
+                    } else {
+                        format!("the campaign has runs {}..{}", c.first_run, c.first_run + c.runs)
+                    };
+                    return Err(format!(
+                        "{}: run {i} is not a run of shard {} ({owner})\n  = help: remove the file, or re-run the shard into a clean directory",
+                        runs_dir.join(name).display(),
+                        c.shard
+                    ));
+                }
+            }
+        }
+        let absent: Vec<String> = c
+            .shard_indices()
+            .into_iter()
+            .filter(|&i| !record_path(d, i).exists())
+            .map(|i| i.to_string())
+            .collect();
+        if !absent.is_empty() {
+            let shown: Vec<&str> = absent.iter().take(10).map(String::as_str).collect();
+            return Err(format!(
+                "{}: shard {} lacks the records of {} run(s): {}{}\n  = help: the shard did not finish; re-run it (same arguments)",
+                d.display(),
+                c.shard,
+                absent.len(),
+                shown.join(", "),
+                if absent.len() > 10 { ", …" } else { "" }
+            ));
+        }
+    }
+    let merged = Campaign {
+        shard: Shard::ALL,
+        ..first.clone()
+    };
+    prepare_dir(out, &merged, force)?;
+    let mut runs = Vec::new();
+    for i in merged.indices() {
+        let d = by_shard[&(i % first.shard.count)];
+        let src = record_path(d, i);
+        let dst = record_path(out, i);
+        std::fs::copy(&src, &dst).map_err(|e| io_err("copy the run record to", &dst, &e))?;
+        let text = std::fs::read_to_string(&dst).map_err(|e| io_err("read", &dst, &e))?;
+        let r: RunRecord =
+            serde_json::from_str(&text).map_err(|e| format!("{}: not a run record: {e}", src.display()))?;
+        let series = series_path(d, i);
+        if series.exists() {
+            let dst = series_path(out, i);
+            std::fs::copy(&series, &dst).map_err(|e| io_err("copy the series to", &dst, &e))?;
+        }
+        runs.push((i, r.seed, r.error));
+    }
+    write_aggregate(out, &merged)?;
+    Ok(CampaignReport {
+        runs,
+        out: out.to_path_buf(),
+    })
+}
+
+#[cfg(test)]
+mod unit {
+    use super::*;
+
+    #[test]
+    fn run_seed_is_splitmix64() {
+        // SplitMix64 seeded with 0: first outputs 0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4.
+        assert_eq!(run_seed(0, 0), 0xE220_A839_7B1D_CDAF);
+        // Index 1 of base 0 is the state φ, i.e. SplitMix64's second output from 0.
+        assert_eq!(run_seed(0, 1), 0x6E78_9E6A_A1B9_65F4);
+        assert_ne!(run_seed(1, 0), run_seed(0, 1));
+    }
+
+    #[test]
+    fn shards_parse_and_partition() {
+        let s: Shard = "1/3".parse().unwrap();
+        assert_eq!(s, Shard { index: 1, count: 3 });
+        assert!("3/3".parse::<Shard>().is_err());
+        assert!("0/0".parse::<Shard>().is_err());
+        assert!("a/2".parse::<Shard>().is_err());
+        assert!("1".parse::<Shard>().is_err());
+        let held: Vec<u64> = (0..7).filter(|&i| s.holds(i)).collect();
+        assert_eq!(held, vec![1, 4]);
+    }
+
+    #[test]
+    fn stats_skip_missing_and_name_the_extreme_runs() {
+        let s = stats(&[
+            (3, Some(2.0)),
+            (4, None),
+            (5, Some(f64::NAN)),
+            (6, Some(4.0)),
+            (7, Some(0.0)),
+        ]);
+        assert_eq!(s.count, 3);
+        assert_eq!(s.skipped, 2);
+        assert_eq!(s.mean, Some(2.0));
+        assert_eq!(s.std, Some(2.0));
+        assert_eq!(
+            (s.min, s.min_run, s.max, s.max_run),
+            (Some(0.0), Some(7), Some(4.0), Some(6))
+        );
+    }
+
+    #[test]
+    fn floats_format_shortest_and_read_back() {
+        for x in [0.1, 1.0, -3.5e-9, 6843.123456789, 1e300, f64::MIN_POSITIVE] {
+            assert_eq!(fmt_f64(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(fmt_f64(f64::NAN), "NaN");
+        assert!(fmt_f64(f64::NAN).parse::<f64>().unwrap().is_nan());
+        assert_eq!(run_file_index("run_00012.json"), Some((12, true)));
+        assert_eq!(run_file_index("run_00012.series.csv"), Some((12, false)));
+        assert_eq!(run_file_index("run_x.json"), None);
+    }
+}
