@@ -5,7 +5,12 @@ fn main() {
     let p = PlantParams::default();
     let mut plant = Plant::new(&p, &InitialState::default(), 1, 0.005).unwrap();
     let g = &p.geometry;
-    let geo = LineGeometry { r_p_m: 1.24, r_b_m: 0.31, span_m: g.span_m, rigging_rad: (-12.0f64).to_radians() };
+    let geo = LineGeometry {
+        r_p_m: 1.24,
+        r_b_m: 0.31,
+        span_m: g.span_m,
+        rigging_rad: (-12.0f64).to_radians(),
+    };
     let mut k = 0u64;
     loop {
         let done = plant.step().unwrap();
@@ -16,10 +21,29 @@ fn main() {
             let q_s = 0.5 * d.density_kg_m3 * d.airspeed_canopy_mps.powi(2) * g.canopy_area_m2;
             let tp = rotation_g_to_body(&x.euler_canopy_rad);
             let tb = rotation_g_to_body(&x.euler_payload_rad);
-            let (f, dir) = line_tension(&geo, p.aero.cl_roll_delta_a, p.aero.cn_delta_a, q_s, 0.1, RIGHT, &tp, &tb);
-            println!("t={:.0} h={:.0} qs={:.1} f={:.3} th_p={:.2} th_b={:.2} dir={:?}", plant.time_s(), -x.position_ned_m.z, q_s, f,
-                x.euler_canopy_rad.y.to_degrees(), x.euler_payload_rad.y.to_degrees(), dir.normalize().as_slice());
+            let (f, dir) = line_tension(
+                &geo,
+                p.aero.cl_roll_delta_a,
+                p.aero.cn_delta_a,
+                q_s,
+                0.1,
+                RIGHT,
+                &tp,
+                &tb,
+            );
+            println!(
+                "t={:.0} h={:.0} qs={:.1} f={:.3} th_p={:.2} th_b={:.2} dir={:?}",
+                plant.time_s(),
+                -x.position_ned_m.z,
+                q_s,
+                f,
+                x.euler_canopy_rad.y.to_degrees(),
+                x.euler_payload_rad.y.to_degrees(),
+                dir.normalize().as_slice()
+            );
         }
-        if done { break; }
+        if done {
+            break;
+        }
     }
 }
