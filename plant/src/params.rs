@@ -198,6 +198,11 @@ pub struct DriftWind {
     pub towards_deg: f64,
     /// [m/s] extra vertical component (positive down) scaled by the same profile. Default 0.
     pub vertical_a1_mps: f64,
+    /// [m/s] amplitude A of a vertical wind A·sin(2π·h / λ) (positive down; thesis 13.31:
+    /// A = 1, λ = 4000 m, "10 periods during the whole descent"). Default 0, range [0, 50].
+    pub vertical_sine_amplitude_mps: f64,
+    /// [m] wavelength λ of the vertical sine in altitude. Default 4000, range (0, 1e6].
+    pub vertical_sine_wavelength_m: f64,
     /// [s] wind switched on at this time. Default 0, range [0, ∞).
     pub on_time_s: f64,
     /// [s] wind switched off at this time (∞ = never). Default ∞.
@@ -215,6 +220,8 @@ impl Default for DriftWind {
             a3_km: 11.0,
             towards_deg: 90.0,
             vertical_a1_mps: 0.0,
+            vertical_sine_amplitude_mps: 0.0,
+            vertical_sine_wavelength_m: 4000.0,
             on_time_s: 0.0,
             off_time_s: f64::INFINITY,
             ramp_s: 0.0,
@@ -560,6 +567,18 @@ impl PlantParams {
             w.vertical_a1_mps,
             w.vertical_a1_mps.abs() <= 50.0,
             "[-50, 50]",
+        )?;
+        check(
+            "plant.drift_wind.vertical_sine_amplitude_mps",
+            w.vertical_sine_amplitude_mps,
+            (0.0..=50.0).contains(&w.vertical_sine_amplitude_mps),
+            "[0, 50]",
+        )?;
+        check(
+            "plant.drift_wind.vertical_sine_wavelength_m",
+            w.vertical_sine_wavelength_m,
+            w.vertical_sine_wavelength_m > 0.0 && w.vertical_sine_wavelength_m <= 1e6,
+            "(0, 1e6]",
         )?;
         check(
             "plant.drift_wind.on_time_s",

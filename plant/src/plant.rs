@@ -248,6 +248,8 @@ impl Plant {
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
         plant.last_diag = diag;
+        // The wind at the release, so that the truth of t = 0 carries it like every later one.
+        plant.last_wind_ned_mps = plant.wind_at(0.0, &plant.state.clone()).0;
         Ok(plant)
     }
 

@@ -36,6 +36,14 @@ pub fn drift_wind_ned(p: &DriftWind, t_s: f64, h_m: f64, h_dot_mps: f64) -> (Vec
     }
     let (w_h, dw_h) = drift_profile(p.a1_mps, p.a2_km, p.a3_km, h_m);
     let (w_v, dw_v) = drift_profile(p.vertical_a1_mps, p.a2_km, p.a3_km, h_m);
+    // Vertical sine of thesis 13.31, w_z = A·sin(2πh/λ) (h in m), added to the profile.
+    let (w_v, dw_v) = if p.vertical_sine_amplitude_mps > 0.0 {
+        let k = core::f64::consts::TAU / p.vertical_sine_wavelength_m;
+        let (s, c) = (k * h_m).sin_cos();
+        (w_v + p.vertical_sine_amplitude_mps * s, dw_v + p.vertical_sine_amplitude_mps * k * c)
+    } else {
+        (w_v, dw_v)
+    };
     let chi = p.towards_deg.to_radians();
     let dir = Vector3::new(chi.cos(), chi.sin(), 0.0);
     let down = Vector3::new(0.0, 0.0, 1.0);
@@ -179,6 +187,25 @@ impl GustProcess {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn vertical_sine_of_13_31_and_its_rate() {
+        let p = DriftWind {
+            enabled: true,
+            a1_mps: 0.0,
+            vertical_sine_amplitude_mps: 1.0,
+            ..DriftWind::default()
+        };
+        // A quarter wavelength up: the full amplitude (positive down), no horizontal part.
+        let (w, _) = drift_wind_ned(&p, 10.0, 1000.0, 0.0);
+        assert!((w.z - 1.0).abs() < 1e-12 && w.x.abs() < 1e-12 && w.y.abs() < 1e-12);
+        // Rate along a descent at ḣ = −3 m/s matches a central difference.
+        let h = 1234.0;
+        let (_, w_dot) = drift_wind_ned(&p, 10.0, h, -3.0);
+        let d = 1e-3;
+        let fd = (drift_wind_ned(&p, 10.0, h + d, 0.0).0.z - drift_wind_ned(&p, 10.0, h - d, 0.0).0.z) / (2.0 * d) * -3.0;
+        assert!((w_dot.z - fd).abs() < 1e-8, "{} vs {fd}", w_dot.z);
+    }
 
     #[test]
     fn drift_profile_matches_eq_7_1() {
