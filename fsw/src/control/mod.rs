@@ -31,6 +31,12 @@ pub struct MotorControlParams {
     /// noise on a near-zero command does not alternate the two motors). Default 0
     /// (off), range [0, 0.05].
     pub neutral_zone_m: f32,
+    /// [m] half-width h of a play (backlash) operator on the δa command after the
+    /// low-pass: the line reference holds until the command leaves ±h around it, then
+    /// follows it at distance h. A noise swing smaller than 2h never reverses a motor;
+    /// the reference is within h of the command at every tick. 0 = off. Default 0, range
+    /// [0, 0.05].
+    pub command_hysteresis_m: f32,
 }
 
 impl Default for MotorControlParams {
@@ -42,6 +48,7 @@ impl Default for MotorControlParams {
             deadband_rad: 0.004,
             command_cutoff_hz: 0.0,
             neutral_zone_m: 0.0,
+            command_hysteresis_m: 0.0,
         }
     }
 }
@@ -61,6 +68,13 @@ impl MotorControlParams {
         check("fsw.motors.command_cutoff_hz", f, (0.0..=50.0).contains(&f), "[0, 50]")?;
         let n = self.neutral_zone_m;
         check("fsw.motors.neutral_zone_m", n, (0.0..=0.05).contains(&n), "[0, 0.05]")?;
+        let h = self.command_hysteresis_m;
+        check(
+            "fsw.motors.command_hysteresis_m",
+            h,
+            (0.0..=0.05).contains(&h),
+            "[0, 0.05]",
+        )?;
         Ok(())
     }
 }
@@ -115,13 +129,17 @@ pub fn motor_voltages(params: &MotorControlParams, delta_a_m: f32, pulley_angle_
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CommandShaper {
     filtered_m: Option<f32>,
+    held_m: Option<f32>,
 }
 
 impl CommandShaper {
     /// No command seen yet.
     #[must_use]
     pub const fn new() -> Self {
-        Self { filtered_m: None }
+        Self {
+            filtered_m: None,
+            held_m: None,
+        }
     }
 
     /// [m] the shaped δa for this tick's guidance output `delta_a_m`, ticks `dt_s` apart:
@@ -141,6 +159,19 @@ impl CommandShaper {
             next
         } else {
             delta_a_m
+        };
+        let y = if params.command_hysteresis_m > 0.0 && y.is_finite() {
+            let h = params.command_hysteresis_m;
+            let held = match self.held_m {
+                Some(r) if y - r > h => y - h,
+                Some(r) if r - y > h => y + h,
+                Some(r) => r,
+                None => y,
+            };
+            self.held_m = Some(held);
+            held
+        } else {
+            y
         };
         if y.abs() < params.neutral_zone_m {
             0.0

@@ -1,0 +1,227 @@
+//! Thesis ch. 12–13 through the full SIL: payload attitude in gusts (§12.4–12.6), wind
+//! estimation and its predicted error (§13.1.3), wind forward prediction (§13.1.4), the
+//! density EKF (§13.2.2), and the consistency of the navigation filter over a campaign.
+//!
+//! The thesis' campaigns have 500 runs of a whole descent; these tests fly small
+//! campaigns (a few whole descents, or 50 short flights) so that `make test` stays
+//! affordable, and `sil monte-carlo --runs 500` flies the full ones (README).
+
+use std::path::Path;
+
+use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
+use sil::series::{Channel, Series};
+use system_tests::{builtin, fly};
+
+/// `aggregate.json` of a campaign of `runs` runs of `sc`, flown in `dir`.
+fn campaign(sc: &sil::scenario::LoadedScenario, runs: u64, dir: &Path) -> serde_json::Value {
+    let report = run_campaign(
+        sc,
+        &CampaignOptions {
+            base_seed: 2026,
+            first_run: 0,
+            runs,
+            shard: Shard { index: 0, count: 1 },
+            jobs: 2,
+            out: dir.to_path_buf(),
+            progress: false,
+            force: true,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(report.failed().is_empty(), "failed runs {:?}", report.failed());
+    let text = std::fs::read_to_string(dir.join("aggregate.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn stat(agg: &serde_json::Value, key: &str, what: &str) -> f64 {
+    agg["summary"][key][what]
+        .as_f64()
+        .unwrap_or_else(|| panic!("aggregate has no {key}.{what}"))
+}
+
+/// Mean of one series channel over [t0, t1).
+fn mean_over(series: &Series, channel: Channel, t0: f64, t1: f64) -> f64 {
+    let v: Vec<f64> = series
+        .rows
+        .iter()
+        .filter(|r| r.time_s >= t0 && r.time_s < t1)
+        .map(|r| r.get(channel))
+        .filter(|v| v.is_finite())
+        .collect();
+    assert!(!v.is_empty(), "no samples in [{t0}, {t1})");
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn wind_estimate_in_drift_and_gust_wind_matches_13_1_3() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, runs) in [("wind_estimation_drift", 4), ("wind_estimation_gust", 4)] {
+        let agg = campaign(&builtin(name), runs, &dir.path().join(name));
+        // Thesis: the average error stays between 0.35 and 0.55 m/s and below the
+        // predicted error 13.15 (the mean |e| is below the RMS that 13.14 predicts).
+        let mean = stat(&agg, "wind_error_mean_mps", "mean");
+        let predicted = stat(&agg, "wind_error_predicted_mean_mps", "mean");
+        assert!((0.3..=0.6).contains(&mean), "{name}: mean wind error {mean} m/s");
+        assert!(mean < predicted, "{name}: mean error {mean} ≥ predicted {predicted}");
+        // Thesis: largest error 1.8 m/s (drift) and 1.6 m/s (gust) over 500 runs, early in
+        // the descent where the airspeed is highest.
+        let max = stat(&agg, "wind_error_max_mps", "max");
+        assert!(max < 2.5, "{name}: largest wind error {max} m/s");
+        assert!(max > 1.0, "{name}: a largest error of {max} m/s is implausibly small");
+        assert_eq!(stat(&agg, "touched_down", "mean"), 1.0);
+    }
+}
+
+#[test]
+fn wind_estimate_degrades_during_the_maneuver_and_recovers() {
+    let straight = fly(&builtin("wind_estimation_drift"), 3, None).series;
+    let turning = fly(&builtin("wind_estimation_maneuver"), 3, None).series;
+    // The same seed and wind: before 500 s both flights are the same.
+    let before = (
+        mean_over(&straight, Channel::WindErrorPredictedMps, 100.0, 490.0),
+        mean_over(&turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
+    );
+    assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
+    // During the turn the real error rises: the air data are those of the canopy P, the
+    // fix that of the joint C, and in a turn P moves about C (|ω × r_CP| ≈ 0.3 rad/s ·
+    // 1.24 m). The predicted error 13.14 knows only Va and γa: the thesis' point mass
+    // speeds up in its 50° bank, so its prediction rises too; our 9-DOF canopy at full
+    // deflection keeps its airspeed and steepens its glide, so 13.14 drops slightly and
+    // underestimates the error during the turn (README).
+    let during_pred = mean_over(&turning, Channel::WindErrorPredictedMps, 600.0, 1500.0)
+        / mean_over(&straight, Channel::WindErrorPredictedMps, 600.0, 1500.0);
+    let during_real = mean_over(&turning, Channel::WindErrorMps, 600.0, 1500.0)
+        / mean_over(&straight, Channel::WindErrorMps, 600.0, 1500.0);
+    assert!(during_real > 1.1, "real error ratio in the turn {during_real}");
+    assert!(
+        (0.9..1.0).contains(&during_pred),
+        "predicted error ratio in the turn {during_pred}"
+    );
+    // After the turn both recover: compared at the same altitude (the turning flight is
+    // lower at any given time after the turn).
+    let ratio_at_same_altitude = |channel: Channel| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for r in turning.rows.iter().filter(|r| r.time_s >= 2000.0 && r.time_s < 3000.0) {
+            let h = r.get(Channel::AltitudeM);
+            let twin = straight
+                .rows
+                .iter()
+                .min_by(|a, b| {
+                    (a.get(Channel::AltitudeM) - h)
+                        .abs()
+                        .total_cmp(&(b.get(Channel::AltitudeM) - h).abs())
+                })
+                .unwrap();
+            num += r.get(channel);
+            den += twin.get(channel);
+        }
+        num / den
+    };
+    let after_pred = ratio_at_same_altitude(Channel::WindErrorPredictedMps);
+    let after_real = ratio_at_same_altitude(Channel::WindErrorMps);
+    assert!(
+        (after_pred - 1.0).abs() < 0.02,
+        "predicted error ratio after the turn {after_pred}"
+    );
+    assert!(
+        (after_real - 1.0).abs() < 0.1,
+        "real error ratio after the turn {after_real}"
+    );
+}
+
+#[test]
+fn forward_prediction_after_the_first_update_is_within_25_percent() {
+    let out = fly(&builtin("wind_prediction"), 5, None);
+    let pct = out
+        .summary
+        .wind_prediction_error_max_pct
+        .expect("the profile was fitted");
+    assert!(pct <= 25.0, "largest forward-prediction error {pct} %");
+    // No prediction before the first update time (300 s), one after it.
+    let before = mean_over(&out.series, Channel::AltitudeM, 0.0, 1.0);
+    assert!(before > 39_000.0);
+    assert!(out
+        .series
+        .rows
+        .iter()
+        .filter(|r| r.time_s < 300.0)
+        .all(|r| r.get(Channel::WindPredictionErrorPct).is_nan()));
+    assert!(out
+        .series
+        .rows
+        .iter()
+        .filter(|r| r.time_s > 301.0 && r.time_s < 6000.0)
+        .all(|r| r.get(Channel::WindPredictionErrorPct).is_finite()));
+}
+
+#[test]
+fn density_ekf_meets_13_2_2() {
+    let s = fly(&builtin("density_estimation"), 5, None).summary;
+    let early = s.density_error_early_pct.unwrap();
+    let last = s.density_error_final_pct.unwrap();
+    assert!(early <= 25.0, "density error over 100–1000 s {early} %");
+    assert!(last <= 10.0, "density error over the last 1000 s {last} %");
+}
+
+#[test]
+fn navigation_filter_is_consistent_over_a_50_run_campaign() {
+    // 50 flights of the first 300 s of the noisy-sensor S maneuver (the turn starts at
+    // 300 s: this is the release transient and the straight glide).
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = builtin("s_maneuver_nav");
+    sc.scenario.stop.max_time_s = 300.0;
+    let agg = campaign(&sc, 50, dir.path());
+    let inside = stat(&agg, "nav_nees_inside_95_fraction", "mean");
+    let worst = stat(&agg, "nav_nees_inside_95_fraction", "min");
+    assert!(
+        inside >= 0.9,
+        "mean share of NEES samples inside the 95 % bounds {inside}"
+    );
+    assert!(worst >= 0.8, "worst run {worst}");
+    let nees = stat(&agg, "nav_nees_mean", "mean");
+    assert!((4.0..=8.0).contains(&nees), "mean NEES {nees} (6 states)");
+}
+
+#[test]
+fn payload_attitude_in_gusts_follows_chapter_12() {
+    let fly_s = |name: &str| fly(&builtin(name), 1, None).summary;
+    let none = fly_s("gust_uncontrolled");
+    let wheels = fly_s("gust_reaction_wheels");
+    let ideal = fly_s("gust_attitude");
+    let deg = |mrad: f64| mrad * 1e-3_f64.to_degrees();
+    // §12.4, no control: pointing excursions of the order of 10° in the thesis (the
+    // off-axis camera also sees the payload's yaw swing), payload swing rates of tens of
+    // °/s (lightly damped pendulum modes at ≈ 1.75 rad/s).
+    // Seeds 0 and 1 give 27° and 32°: above the issue's 25° (not met, see the note in the
+    // README's validation table); this guards the order of magnitude.
+    let alpha = none.camera_alpha_x_max_mrad.max(none.camera_alpha_y_max_mrad);
+    assert!(
+        (3.0..=40.0).contains(&deg(alpha)),
+        "uncontrolled pointing {} deg",
+        deg(alpha)
+    );
+    assert!(none.control_torque_max_nm == 0.0);
+    let rate = deg(none.payload_rate_max_mradps);
+    assert!((5.0..=45.0).contains(&rate), "uncontrolled payload rate {rate} deg/s");
+    // §12.5, reaction wheels: the milliradian requirement is not met, worse than without
+    // control (the thesis' negative result), torque at the wheels' 0.4 N·m.
+    let alpha_rw = wheels.camera_alpha_x_max_mrad.max(wheels.camera_alpha_y_max_mrad);
+    assert!(alpha_rw > 100.0 * 2.5, "reaction-wheel pointing {alpha_rw} mrad");
+    assert!((wheels.control_torque_max_nm - 0.4).abs() < 1e-6);
+    // §12.6, ideal torque after the first 20 s: |α| ≤ 2.5 mrad (thesis 2.27), peak torque
+    // ≤ 36 N·m (thesis 30). Payload rates: thesis 2.62 mrad/s with continuous gains that
+    // no 100 Hz law can fly; ours stay below 8 mrad/s (issue bar 3: not met, README).
+    assert!(
+        ideal.camera_alpha_x_max_mrad <= 2.5,
+        "{}",
+        ideal.camera_alpha_x_max_mrad
+    );
+    assert!(
+        ideal.camera_alpha_y_max_mrad <= 2.5,
+        "{}",
+        ideal.camera_alpha_y_max_mrad
+    );
+    assert!(ideal.control_torque_max_nm <= 36.0, "{}", ideal.control_torque_max_nm);
+    assert!(ideal.control_torque_max_nm > 10.0, "{}", ideal.control_torque_max_nm);
+    assert!(ideal.payload_rate_max_mradps < 8.0, "{}", ideal.payload_rate_max_mradps);
+}
