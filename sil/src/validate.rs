@@ -21,7 +21,8 @@ pub struct Check {
     pub ours: f64,
     /// Allowed deviation, in `unit`s of `tolerance_kind`.
     pub tolerance: f64,
-    /// `"rel"` (fraction of the thesis value) or `"abs"` (same unit as the value).
+    /// `"rel"` (fraction of the thesis value), `"abs"` (same unit as the value), or a
+    /// one-sided bar: `"le"` (ours ≤ `tolerance`) or `"ge"` (ours ≥ `tolerance`).
     pub tolerance_kind: &'static str,
     /// Unit of the values.
     pub unit: &'static str,
@@ -44,6 +45,8 @@ fn check(
     let dev = (ours - thesis).abs();
     let pass = match tolerance_kind {
         "rel" => dev <= tolerance * thesis.abs(),
+        "le" => ours <= tolerance,
+        "ge" => ours >= tolerance,
         _ => dev <= tolerance,
     };
     Check {
@@ -242,6 +245,147 @@ pub fn wind_checks(s: &Summary, scenario: &'static str) -> Vec<Check> {
     ]
 }
 
+/// Payload attitude in gusts (thesis §12.4, §12.6): largest camera pointing angle without
+/// control and with the ideal torque, payload rate and torque with the ideal torque.
+#[must_use]
+pub fn attitude_checks(uncontrolled: &Summary, ideal: &Summary) -> Vec<Check> {
+    let to_deg = 1e-3_f64.to_degrees();
+    vec![
+        check(
+            "§12.4",
+            "no control: max camera angle (thesis ≈ 10, 3–25)",
+            "gust_uncontrolled",
+            14.0,
+            Some(
+                uncontrolled
+                    .camera_alpha_x_max_mrad
+                    .max(uncontrolled.camera_alpha_y_max_mrad)
+                    * to_deg,
+            ),
+            11.0,
+            "abs",
+            "deg",
+        ),
+        check(
+            "12.58",
+            "ideal torque: max |α_x| (thesis 2.27, ≤ 2.5)",
+            "gust_attitude",
+            2.27,
+            Some(ideal.camera_alpha_x_max_mrad),
+            2.5,
+            "le",
+            "mrad",
+        ),
+        check(
+            "12.59",
+            "ideal torque: max |α_y| (thesis 2.09, ≤ 2.5)",
+            "gust_attitude",
+            2.09,
+            Some(ideal.camera_alpha_y_max_mrad),
+            2.5,
+            "le",
+            "mrad",
+        ),
+        check(
+            "12.60",
+            "ideal torque: max payload rate (thesis 2.62, ≤ 3)",
+            "gust_attitude",
+            2.62,
+            Some(ideal.payload_rate_max_mradps),
+            3.0,
+            "le",
+            "mrad/s",
+        ),
+        check(
+            "12.61",
+            "ideal torque: peak torque (thesis 30, ≤ 36)",
+            "gust_attitude",
+            30.0,
+            Some(ideal.control_torque_max_nm),
+            36.0,
+            "le",
+            "N·m",
+        ),
+    ]
+}
+
+/// Wind estimation of one flight (thesis §13.1.3; the thesis' figures are 500-run
+/// campaign statistics, `sil monte-carlo` flies those).
+#[must_use]
+pub fn wind_estimation_checks(s: &Summary, scenario: &'static str, thesis_max_mps: f64) -> Vec<Check> {
+    vec![
+        check(
+            "§13.1.3",
+            "mean wind error (thesis 0.35–0.55)",
+            scenario,
+            0.45,
+            s.wind_error_mean_mps,
+            0.15,
+            "abs",
+            "m/s",
+        ),
+        check(
+            "§13.1.3",
+            "mean predicted error 13.14 − mean error (> 0)",
+            scenario,
+            0.05,
+            s.wind_error_predicted_mean_mps
+                .zip(s.wind_error_mean_mps)
+                .map(|(p, e)| p - e),
+            0.0,
+            "ge",
+            "m/s",
+        ),
+        check(
+            "Fig. 13.4/8",
+            "largest wind error (one run; < 2.5)",
+            scenario,
+            thesis_max_mps,
+            s.wind_error_max_mps,
+            2.5,
+            "le",
+            "m/s",
+        ),
+    ]
+}
+
+/// Forward prediction (§13.1.4) and density EKF (§13.2.2).
+#[must_use]
+pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec<Check> {
+    vec![
+        check(
+            "Fig. 13.12",
+            "max forward-prediction error (thesis ≈ 20, ≤ 25)",
+            "wind_prediction",
+            20.0,
+            prediction.wind_prediction_error_max_pct,
+            25.0,
+            "le",
+            "%",
+        ),
+        check(
+            "§13.2.2",
+            "density error 100–1000 s (≤ 25)",
+            "density_estimation",
+            12.5,
+            density.density_error_early_pct,
+            25.0,
+            "le",
+            "%",
+        ),
+        check(
+            "§13.2.2",
+            "density error, last 1000 s (≤ 10)",
+            "density_estimation",
+            5.0,
+            density.density_error_final_pct,
+            10.0,
+            "le",
+            "%",
+        ),
+    ]
+}
+
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
     let fly = |name: &str| -> Result<Summary, ValidateError> {
@@ -271,6 +415,21 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
     ] {
         checks.extend(wind_checks(&fly(name)?, name));
     }
+    checks.extend(attitude_checks(&fly("gust_uncontrolled")?, &fly("gust_attitude")?));
+    checks.extend(wind_estimation_checks(
+        &fly("wind_estimation_drift")?,
+        "wind_estimation_drift",
+        1.8,
+    ));
+    checks.extend(wind_estimation_checks(
+        &fly("wind_estimation_gust")?,
+        "wind_estimation_gust",
+        1.6,
+    ));
+    checks.extend(prediction_density_checks(
+        &fly("wind_prediction")?,
+        &fly("density_estimation")?,
+    ));
     Ok(checks)
 }
 
@@ -303,10 +462,11 @@ pub fn format_table(checks: &[Check]) -> String {
         "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
     ));
     for c in checks {
-        let tol = if c.tolerance_kind == "rel" {
-            format!("±{:.1} %", c.tolerance * 100.0)
-        } else {
-            format!("±{}", c.tolerance)
+        let tol = match c.tolerance_kind {
+            "rel" => format!("±{:.1} %", c.tolerance * 100.0),
+            "le" => format!("≤ {}", c.tolerance),
+            "ge" => format!("≥ {}", c.tolerance),
+            _ => format!("±{}", c.tolerance),
         };
         s.push_str(&format!(
             "{:<13} {:<46} {:<26} {:>9.3} {:>11.4} {:>10} {:<5} {}\n",
