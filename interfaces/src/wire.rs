@@ -400,7 +400,12 @@ impl core::error::Error for DecodeError {}
 // CRC and COBS
 // ---------------------------------------------------------------------------------------
 
+/// CRC-32/ISO-HDLC: byte-wise table (1 KiB) on targets, slicing-by-16 (16 KiB) with the
+/// `fast-crc` feature; the checksum is the same.
+#[cfg(not(feature = "fast-crc"))]
 const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+#[cfg(feature = "fast-crc")]
+const CRC32: Crc<u32, crc::Table<16>> = Crc::<u32, crc::Table<16>>::new(&CRC_32_ISO_HDLC);
 
 /// COBS-encodes `src` into `dst`; returns the encoded length (no delimiter written).
 /// `None` if `dst` is too small.

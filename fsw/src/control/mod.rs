@@ -144,7 +144,14 @@ impl CommandShaper {
 
     /// [m] the shaped δa for this tick's guidance output `delta_a_m`, ticks `dt_s` apart:
     /// exact first-order low-pass (α = 1 − e^(−2π f_c Δt)) seeded with the first command,
-    /// then zero inside the neutral zone. A non-finite command is ignored (the filter
+    /// then the play of half-width `command_hysteresis_m`, then zero inside the neutral zone.
+    ///
+    /// Why (measured on `s_maneuver_nav` / `blast_of_wind_nav`): with 0.1 V of authority
+    /// (K = 3 V/rad saturates at 1.6 mm of line error) and a 0.2 mm deadband, any δa
+    /// activity of a millimetre reverses a motor. A linear filter alone leaves reversals at
+    /// the filter's bandwidth; the play bounds them to swings larger than 2h, at a cost of
+    /// at most h of δa (3 mm ≈ 0.1° of heading in the NDI loop; 0.5 mm ≈ 10 m of k1·y in
+    /// the PD law). Off (all zero) the output is the input, bit for bit. A non-finite command is ignored (the filter
     /// holds).
     pub fn shape(&mut self, params: &MotorControlParams, delta_a_m: f32, dt_s: f32) -> f32 {
         let y = if params.command_cutoff_hz > 0.0 {
