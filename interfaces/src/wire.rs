@@ -281,9 +281,8 @@ fn wire_size_tripwire(msg: &BusMessage) {
             filtering,
         }) => {
             header(h);
-            let _: (&[f32; 21], &f32, &[f32; 3], &[f32; 3], &[f32; 3], &bool) = (
-                position_velocity_covariance,
-                heading_sigma_rad,
+            let _: (&[f32; 21], &f32) = (position_velocity_covariance, heading_sigma_rad);
+            let _: (&[f32; 3], &[f32; 3], &[f32; 3], &bool) = (
                 euler_payload_est_rad,
                 omega_payload_filtered_radps,
                 gyro_bias_est_radps,
