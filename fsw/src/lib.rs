@@ -5,10 +5,14 @@
 //! same inputs and state give the same outputs on every target — and takes its time from
 //! the [`interfaces::TickSync`] in the inputs, never from a clock.
 //!
-//! Guidance ([`guidance`]) flies the mode the configuration names: zero deflection, the
-//! NDI heading law of thesis §10.1 on the on-board model ([`model`]), or a constant
-//! deflection. The vehicle state comes straight from the measurements
-//! ([`nav::MeasuredState`]).
+//! One tick: the navigation filter ([`nav::Navigator`]) takes the tick's samples (or
+//! hands them through in `pass_through` mode, the thesis' "every state known");
+//! guidance ([`guidance`]) flies the configured mode on that estimate — zero deflection,
+//! the NDI heading law of thesis §10.1 on the on-board model ([`model`]), a constant
+//! deflection, or a lateral-wind law; the command is shaped and split into the two motor
+//! voltage loops ([`control`]); the payload attitude law ([`attitude`]) computes its
+//! torque; the atmosphere estimators ([`estimation`]) update the wind, its forward
+//! prediction and the density. Everything goes out as bus messages in [`FswOutputs`].
 #![no_std]
 #![warn(missing_docs)]
 #![deny(clippy::panic, clippy::unwrap_used, clippy::expect_used)]
