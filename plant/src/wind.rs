@@ -40,7 +40,10 @@ pub fn drift_wind_ned(p: &DriftWind, t_s: f64, h_m: f64, h_dot_mps: f64) -> (Vec
     let (w_v, dw_v) = if p.vertical_sine_amplitude_mps > 0.0 {
         let k = core::f64::consts::TAU / p.vertical_sine_wavelength_m;
         let (s, c) = (k * h_m).sin_cos();
-        (w_v + p.vertical_sine_amplitude_mps * s, dw_v + p.vertical_sine_amplitude_mps * k * c)
+        (
+            w_v + p.vertical_sine_amplitude_mps * s,
+            dw_v + p.vertical_sine_amplitude_mps * k * c,
+        )
     } else {
         (w_v, dw_v)
     };
@@ -203,7 +206,8 @@ mod tests {
         let h = 1234.0;
         let (_, w_dot) = drift_wind_ned(&p, 10.0, h, -3.0);
         let d = 1e-3;
-        let fd = (drift_wind_ned(&p, 10.0, h + d, 0.0).0.z - drift_wind_ned(&p, 10.0, h - d, 0.0).0.z) / (2.0 * d) * -3.0;
+        let fd =
+            (drift_wind_ned(&p, 10.0, h + d, 0.0).0.z - drift_wind_ned(&p, 10.0, h - d, 0.0).0.z) / (2.0 * d) * -3.0;
         assert!((w_dot.z - fd).abs() < 1e-8, "{} vs {fd}", w_dot.z);
     }
 
