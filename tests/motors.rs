@@ -1,7 +1,7 @@
 //! Thesis §11.3: the maneuvers with the motors, pulleys and lines in the loop.
 
 use sil::log::read_log;
-use system_tests::{builtin, fly};
+use system_tests::{assert_no_chatter, builtin, fly};
 
 /// Thesis §11.3: line tension ≈ 13 N (asserted 7–16 N), line power 0.05–3 W.
 fn assert_line_loads_of_the_thesis_order(s: &sil::summary::Summary) {
@@ -32,19 +32,7 @@ fn s_maneuver_with_motors_tracks_without_chatter_and_loads_the_lines_as_the_thes
         "the turns use the full voltage"
     );
     // No chatter once settled: < 20 sign changes per 100 s, saturated < 5 % of the time.
-    let per_100s = s.voltage_sign_changes as f64 / s.settled_time_s * 100.0;
-    assert!(s.settled_time_s > 4000.0);
-    assert!(
-        per_100s < 20.0,
-        "{} sign changes in {} s",
-        s.voltage_sign_changes,
-        s.settled_time_s
-    );
-    assert!(
-        s.voltage_saturated_time_s < 0.05 * s.settled_time_s,
-        "saturated {} s",
-        s.voltage_saturated_time_s
-    );
+    assert_no_chatter(s);
     // The effective δa lags the commanded one: one second into the first turn the line
     // is still travelling.
     let contents = read_log(&log).unwrap();

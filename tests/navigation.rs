@@ -2,26 +2,7 @@
 //! fsw's navigation filter in the loop): the guidance bars of the perfect-sensor flights
 //! still hold, without motor chatter, and the filter's own figures stay bounded.
 
-use system_tests::{builtin, fly};
-
-/// No chatter once settled: < 20 supply-voltage sign changes per 100 s of settled time,
-/// saturated < 5 % of it.
-fn assert_no_chatter(s: &sil::summary::Summary) {
-    assert!(s.settled_time_s > 4000.0, "settled {} s", s.settled_time_s);
-    let per_100s = s.voltage_sign_changes as f64 / s.settled_time_s * 100.0;
-    assert!(
-        per_100s < 20.0,
-        "{} sign changes in {} s settled",
-        s.voltage_sign_changes,
-        s.settled_time_s
-    );
-    assert!(
-        s.voltage_saturated_time_s < 0.05 * s.settled_time_s,
-        "saturated {} s of {} s",
-        s.voltage_saturated_time_s,
-        s.settled_time_s
-    );
-}
+use system_tests::{assert_no_chatter, builtin, fly};
 
 /// Line power of the thesis' order (§11.3: 0.05–3 W).
 fn assert_power_of_the_thesis_order(s: &sil::summary::Summary) {
