@@ -9,18 +9,23 @@
 #   make fsw-size       size of fsw on those targets (sections and state struct)
 #   make fsw-firmware   the fsw as Cortex-M4F firmware for QEMU mps2-an386 (fsw/firmware),
 #                       into target/firmware, and its flash / RAM size
-#   make pil-smoke      the firmware under QEMU fed the first $(PIL_TICKS) ticks of a recorded
-#                       blast_of_wind flight: every reply frame compared with the SIL log
+#   make run-pil        the same descent with the fsw firmware under QEMU in the loop
+#                       (processor in the loop): out/$(SCENARIO)_pil.mcap and .json
+#   make pil-test       the PIL tests (sil/tests/pil.rs, need qemu-system-arm): 600 s of
+#                       blast_of_wind in PIL and in SIL, every message of both logs identical;
+#                       Ctrl-C, kill, firmware failure
+#   make pil-insn       instructions per fsw step of the firmware over a whole PIL descent of
+#                       $(SCENARIO), counted by a QEMU plugin (tools/qemu-insn-per-tick.c; gcc)
 #   make clean          remove target/ (host and embedded builds) and out/
 
 CARGO ?= cargo
 SCENARIO ?= blast_of_wind
 OUT ?= out
 EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
-PIL_TICKS ?= 60000
+FIRMWARE ?= target/firmware/thumbv7em-none-eabihf/release/fsw-firmware
 
 .DEFAULT_GOAL := build
-.PHONY: build run test bench fsw-embedded fsw-size fsw-firmware pil-smoke clean
+.PHONY: build run run-pil test bench fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
 
 build:
 	$(CARGO) build --release --workspace
@@ -58,12 +63,29 @@ fsw-size:
 fsw-firmware:
 	bash tools/fsw-firmware.sh build
 
-# Needs qemu-system-arm (Debian package). Exit status 1 on the first differing frame.
-pil-smoke: fsw-firmware
-	$(CARGO) build --release -p sil --bin sil --example pil_smoke
+# Needs qemu-system-arm (Debian package).
+run-pil: fsw-firmware
 	mkdir -p $(OUT)
-	./target/release/sil run --scenario blast_of_wind --quiet --out $(OUT)/pil_smoke.mcap > /dev/null
-	./target/release/examples/pil_smoke $(OUT)/pil_smoke.mcap target/firmware/thumbv7em-none-eabihf/release/fsw-firmware $(PIL_TICKS)
+	$(CARGO) run --release -p sil --bin sil -- run --scenario $(SCENARIO) --pil --firmware $(FIRMWARE) \
+		--out $(OUT)/$(SCENARIO)_pil.mcap --summary $(OUT)/$(SCENARIO)_pil.json
+
+# Needs qemu-system-arm, gcc and llvm-nm-22. The plugin counts the instructions between the
+# firmware's marks pil_step_begin / pil_step_end (the fsw step) and prints min / median /
+# p99 / max into $(OUT)/$(SCENARIO)_insn.txt.
+pil-insn: fsw-firmware
+	mkdir -p $(OUT)
+	gcc -O2 -shared -fPIC -o $(OUT)/insn-per-tick.so tools/qemu-insn-per-tick.c
+	$(CARGO) build --release -p sil --bin sil
+	begin=0x$$(llvm-nm-22 $(FIRMWARE) | awk '$$3 == "pil_step_begin" {print $$1}'); \
+	end=0x$$(llvm-nm-22 $(FIRMWARE) | awk '$$3 == "pil_step_end" {print $$1}'); \
+	./target/release/sil run --scenario $(SCENARIO) --quiet --pil --firmware $(FIRMWARE) \
+		--qemu-arg=-plugin --qemu-arg=$(OUT)/insn-per-tick.so,begin=$$begin,end=$$end,out=$(OUT)/$(SCENARIO)_insn.txt \
+		> /dev/null
+	cat $(OUT)/$(SCENARIO)_insn.txt
+
+# Needs qemu-system-arm. The PIL tests are #[ignore]d in `make test` (no QEMU needed there).
+pil-test: fsw-firmware
+	SIL_PIL_FIRMWARE=$(CURDIR)/$(FIRMWARE) $(CARGO) test --release -p sil --test pil -- --include-ignored
 
 clean:
 	$(CARGO) clean

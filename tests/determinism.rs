@@ -115,6 +115,8 @@ fn one_thread_and_two_threads_give_the_same_log_and_summary() {
             out: Some(inline_log.clone()),
             progress: false,
             single_thread: true,
+            pil: None,
+            stop: None,
         },
     )
     .unwrap();

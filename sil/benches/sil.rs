@@ -49,7 +49,7 @@ fn sil_benches(c: &mut Criterion) {
                 &RunOptions {
                     seed: 0,
                     out: None,
-                    progress: false,
+                    ..RunOptions::default()
                 },
             )
             .unwrap()
@@ -62,7 +62,7 @@ fn sil_benches(c: &mut Criterion) {
                 &RunOptions {
                     seed: 0,
                     out: Some(path.clone()),
-                    progress: false,
+                    ..RunOptions::default()
                 },
             )
             .unwrap()

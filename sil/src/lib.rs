@@ -2,11 +2,13 @@
 //! joined by crossbeam channels carrying postcard frames; MCAP recording and review.
 #![warn(missing_docs)]
 
+pub mod bus_block;
 pub mod dispersion;
 pub mod fold;
 pub mod foxglove;
 pub mod log;
 pub mod monte_carlo;
+pub mod pil;
 pub mod plot;
 pub mod review;
 pub mod run;

@@ -5,24 +5,28 @@
 //!   [`LogMetadata`] as a string map (scenario name and exact TOML, seed, schema and log
 //!   format versions, every rate of `interfaces::rates`, crate versions, git revision,
 //!   mode).
-//! - One channel per [`Topic`] (in [`Topic::ALL`] order, channel ids 1..=12), message
-//!   encoding [`BUS_ENCODING`]: each message is the postcard body of the
-//!   `interfaces::BusMessage` that crossed the bus. The wire frame is
-//!   `COBS(body ++ CRC-32(body)) ++ 0x00` (`interfaces::wire::encode`), a function of
-//!   the body alone, so the body is the frame without the 4 CRC bytes and the COBS
-//!   overhead that no compressor can squeeze (a third of the log). Schema name is
-//!   [`Topic::type_name`], schema encoding [`BUS_SCHEMA_ENCODING`].
-//! - Channel [`TRUTH_TOPIC`] (id 13): plant truth at `TRUTH_LOG_RATE_HZ` as JSON (exact
-//!   f64 round trip), and [`END_TOPIC`] (id 14): one [`crate::fold::EndRecord`] (final
+//! - Channel [`BUS_TOPIC`] (id 1), message encoding [`BUS_BLOCK_ENCODING`]: every bus
+//!   message, as the postcard body of the `interfaces::BusMessage` that crossed the bus,
+//!   gathered in blocks of consecutive messages in bus order ([`crate::bus_block`]: XOR
+//!   delta and byte-plane shuffle per topic, which halves what zstd leaves of the noisy
+//!   sensor samples). The wire frame is `COBS(body ++ CRC-32(body)) ++ 0x00`
+//!   (`interfaces::wire::encode`), a function of the body alone. A block's message has
+//!   the time of its first record and `sequence` = the block's index.
+//! - Channel [`TRUTH_TOPIC`] (id 2): plant truth at `TRUTH_LOG_RATE_HZ` as JSON (exact
+//!   f64 round trip), and [`END_TOPIC`] (id 3): one [`crate::fold::EndRecord`] (final
 //!   truth, touchdown) as JSON, last.
 //! - Metadata record `summary` ([`SUMMARY_NAME`]), written by [`LogWriter::write_summary`]
 //!   at the end of the run.
 //!
-//! Messages are written in bus order, tick by tick: the plant's messages of tick k, the
-//! fsw's reply, then the truth sample of tick k when one is due. That order is the order
-//! [`stream_log`] hands them back in, and the order the run's summary was folded in
-//! ([`crate::fold`]). Messages have `log_time = publish_time = time_us * 1000` ns
-//! (simulated time since release) and `sequence` = the header sequence number.
+//! The flight is recorded in bus order, tick by tick: the plant's messages of tick k,
+//! the fsw's reply, then the truth sample of tick k when one is due. The writer holds
+//! every other message back until the block holding the bus messages before it is
+//! written; [`stream_log`] expands the blocks and hands every bus message back as a
+//! message of its own topic ([`Topic::name`], e.g. `/plant/gyro`), each other message
+//! after the bus messages of its time or earlier: the recorded order, and the order the
+//! run's summary was folded in ([`crate::fold`]). Bus messages have `log_time =
+//! time_us * 1000` ns (simulated time since release) and `sequence` = their header's.
+//! The reader still reads log format 2 (one channel per topic, a message per body).
 //!
 //! Determinism: the same sequence of calls produces a byte-identical file. Nothing reads a
 //! clock, maps are `BTreeMap`s, zstd runs single-threaded, and the summary section (whose
@@ -36,6 +40,7 @@ use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
+use crate::bus_block::{decode_block, BlockBuilder, BlockRecord, BLOCK_RECORDS};
 use interfaces::Topic;
 use mcap::records::{op, MessageHeader, Metadata, Record};
 use mcap::McapError;
@@ -47,14 +52,22 @@ use serde::Serialize;
 /// index change).
 pub const GIT_REVISION: &str = env!("SIL_GIT_REVISION");
 
-/// Version of the log layout described in the module documentation. 2: bus channels
-/// hold postcard bodies (1 held whole wire frames), truth interleaved in bus order, end
-/// record.
-pub const LOG_FORMAT_VERSION: u32 = 2;
-/// Message encoding of the bus channels: the postcard body of the bus message.
+/// Version of the log layout described in the module documentation. 3: the bus
+/// messages in blocks on one channel; 2: one channel per topic holding postcard bodies
+/// (1 held whole wire frames), truth interleaved in bus order, end record.
+pub const LOG_FORMAT_VERSION: u32 = 3;
+/// Log formats [`stream_log`] reads and `sil replay` accepts.
+pub const READABLE_LOG_FORMATS: [u32; 2] = [2, 3];
+/// Channel of the bus blocks.
+pub const BUS_TOPIC: &str = "/bus";
+/// Message encoding of the bus-block channels ([`crate::bus_block`]).
+pub const BUS_BLOCK_ENCODING: &str = "sil-bus-block";
+/// Schema name of the bus-block channels.
+pub const BUS_BLOCK_SCHEMA_NAME: &str = "sil::bus_block";
+/// Schema encoding of the bus-block channels (the schema is a text describing the layout).
+pub const BUS_BLOCK_SCHEMA_ENCODING: &str = "sil-bus-block-text";
+/// Message encoding of the per-topic bus channels of log format 2: the postcard body.
 pub const BUS_ENCODING: &str = "postcard";
-/// Schema encoding of the bus channels.
-pub const BUS_SCHEMA_ENCODING: &str = "rust-postcard";
 /// Channel of the plant truth records.
 pub const TRUTH_TOPIC: &str = "/plant/truth";
 /// Channel of the end-of-flight record.
@@ -67,6 +80,11 @@ pub const TRUTH_SCHEMA_NAME: &str = "plant::Truth";
 pub const METADATA_NAME: &str = "sil";
 /// Name of the metadata record holding the run summary.
 pub const SUMMARY_NAME: &str = "summary";
+/// Name of the metadata record of a processor-in-the-loop run: the firmware (path,
+/// size, CRC-32) and the QEMU version and command line.
+pub const PIL_METADATA_NAME: &str = "pil";
+/// Name of the metadata record written when a run fails: `reason`.
+pub const RUN_ERROR_METADATA_NAME: &str = "run_error";
 
 /// Every constant of [`interfaces::rates`], as (name, value).
 #[must_use]
@@ -315,11 +333,18 @@ impl std::error::Error for LogError {
 pub struct LogWriter {
     writer: mcap::Writer<BufWriter<File>>,
     path: PathBuf,
-    topic_channels: [u16; Topic::ALL.len()],
+    bus_channel: u16,
     truth_channel: u16,
     end_channel: u16,
-    /// Channels of replayed fsw outputs (what-if logs), by topic; 0 = none.
-    replay_channels: [u16; Topic::ALL.len()],
+    /// Replayed fsw outputs are recorded (what-if logs).
+    replay_records: bool,
+    bus_block: BlockBuilder,
+    /// Blocks written so far (their `sequence`).
+    blocks_written: u32,
+    /// Messages of other channels held back until the open block is written:
+    /// (channel, log time [ns], sequence, bytes).
+    deferred: Vec<(u16, u64, u32, Vec<u8>)>,
+    scratch: Vec<u8>,
 }
 
 impl fmt::Debug for LogWriter {
@@ -373,31 +398,27 @@ impl LogWriter {
             .map_err(wr("writing the run metadata"))?;
         let mut channel_meta = BTreeMap::new();
         channel_meta.insert("schema_version".to_owned(), interfaces::SCHEMA_VERSION.to_string());
-        let mut topic_channels = [0u16; Topic::ALL.len()];
-        for (slot, topic) in topic_channels.iter_mut().zip(Topic::ALL) {
-            let schema_text = format!(
-                "{ty}\ninterfaces::SCHEMA_VERSION = {v}\n\
-                 Each message is postcard(interfaces::BusMessage), the variant carrying {ty} \
-                 (decode with postcard::from_bytes::<interfaces::BusMessage>). On the bus it \
-                 travelled as the frame COBS(body ++ CRC-32 little-endian) ++ 0x00 \
-                 (interfaces::wire::encode).\n",
-                ty = topic.type_name(),
-                v = interfaces::SCHEMA_VERSION
-            );
-            let schema = writer
-                .add_schema(topic.type_name(), BUS_SCHEMA_ENCODING, schema_text.as_bytes())
-                .map_err(wr("adding a schema"))?;
-            *slot = writer
-                .add_channel(schema, topic.name(), BUS_ENCODING, &channel_meta)
-                .map_err(wr("adding a channel"))?;
-        }
+        let schema = writer
+            .add_schema(
+                BUS_BLOCK_SCHEMA_NAME,
+                BUS_BLOCK_SCHEMA_ENCODING,
+                bus_block_schema_text().as_bytes(),
+            )
+            .map_err(wr("adding the bus-block schema"))?;
+        let bus_channel = writer
+            .add_channel(schema, BUS_TOPIC, BUS_BLOCK_ENCODING, &channel_meta)
+            .map_err(wr("adding the bus channel"))?;
         let mut log = LogWriter {
             writer,
             path: path.to_owned(),
-            topic_channels,
+            bus_channel,
             truth_channel: 0,
             end_channel: 0,
-            replay_channels: [0; Topic::ALL.len()],
+            replay_records: false,
+            bus_block: BlockBuilder::default(),
+            blocks_written: 0,
+            deferred: Vec::new(),
+            scratch: Vec::new(),
         };
         log.truth_channel = log.add_json_channel(TRUTH_TOPIC, TRUTH_SCHEMA_NAME, &crate::foxglove::truth_schema())?;
         log.end_channel = log.add_json_channel(END_TOPIC, END_SCHEMA_NAME, &crate::foxglove::end_schema())?;
@@ -410,11 +431,34 @@ impl LogWriter {
         &self.path
     }
 
+    /// Write a message of a channel other than the bus: now, or after the open block when
+    /// bus messages are waiting in it (the block notes where it goes between them).
     fn write(&mut self, channel_id: u16, time_us: u64, seq: u32, data: &[u8]) -> Result<(), LogError> {
         let time_ns = time_us.checked_mul(1000).ok_or_else(|| LogError::TimeOverflow {
             path: self.path.clone(),
             time_us,
         })?;
+        self.write_ns(channel_id, time_ns, seq, data)
+    }
+
+    fn write_ns(&mut self, channel_id: u16, time_ns: u64, seq: u32, data: &[u8]) -> Result<(), LogError> {
+        if self.bus_block.is_empty() {
+            self.write_now(channel_id, time_ns, seq, data, "writing a message")
+        } else {
+            self.bus_block.interleave_here();
+            self.deferred.push((channel_id, time_ns, seq, data.to_vec()));
+            Ok(())
+        }
+    }
+
+    fn write_now(
+        &mut self,
+        channel_id: u16,
+        time_ns: u64,
+        seq: u32,
+        data: &[u8],
+        action: &'static str,
+    ) -> Result<(), LogError> {
         let header = MessageHeader {
             channel_id,
             sequence: seq,
@@ -425,100 +469,96 @@ impl LogWriter {
             .write_to_known_channel(&header, data)
             .map_err(|source| LogError::Write {
                 path: self.path.clone(),
-                action: "writing a message",
+                action,
                 source,
             })
     }
 
-    /// Record one bus message on its topic, at its header's time and sequence, as its
-    /// postcard body.
-    pub fn write_bus(&mut self, msg: &interfaces::BusMessage) -> Result<(), LogError> {
-        let channel = self.topic_channels[topic_index(msg.topic())];
-        self.write_body(channel, msg)
+    /// Write the open block and the messages held back behind it.
+    fn close_blocks(&mut self) -> Result<(), LogError> {
+        if !self.bus_block.is_empty() {
+            let time_ns = self.bus_block.first_time_ns();
+            let mut bytes = core::mem::take(&mut self.scratch);
+            self.bus_block.encode(&mut bytes);
+            let seq = self.blocks_written;
+            let written = self.write_now(self.bus_channel, time_ns, seq, &bytes, "writing a bus block");
+            self.scratch = bytes;
+            written?;
+            self.blocks_written = seq.wrapping_add(1);
+            self.bus_block.clear();
+        }
+        for (channel, time_ns, seq, data) in core::mem::take(&mut self.deferred) {
+            self.write_now(channel, time_ns, seq, &data, "writing a message")?;
+        }
+        Ok(())
     }
 
-    /// Write `msg`'s postcard body on `channel` at its header's time and sequence.
-    fn write_body(&mut self, channel: u16, msg: &interfaces::BusMessage) -> Result<(), LogError> {
+    /// Put a postcard body of `topic` (a recorded or a replayed message) into the block.
+    fn push_body(&mut self, topic: Topic, body: &[u8], replay: bool) -> Result<(), LogError> {
+        self.bus_block.push(topic, replay, body).map_err(|e| LogError::Encode {
+            path: self.path.clone(),
+            topic: topic.name(),
+            reason: e.to_string(),
+        })?;
+        if self.bus_block.len() >= BLOCK_RECORDS {
+            self.close_blocks()?;
+        }
+        Ok(())
+    }
+
+    /// Record one bus message, as its postcard body (in the open bus block).
+    pub fn write_bus(&mut self, msg: &interfaces::BusMessage) -> Result<(), LogError> {
+        self.write_body(msg, false)
+    }
+
+    fn write_body(&mut self, msg: &interfaces::BusMessage, replay: bool) -> Result<(), LogError> {
         let mut buf = [0u8; interfaces::wire::MAX_MESSAGE_LEN];
         let body = postcard::to_slice(msg, &mut buf).map_err(|e| LogError::Encode {
             path: self.path.clone(),
             topic: msg.topic().name(),
             reason: e.to_string(),
         })?;
-        let header = msg.header();
-        let (time_us, seq) = (header.time_us, header.seq);
-        self.write(channel, time_us, seq, body)
+        self.push_body(msg.topic(), body, replay)
     }
 
-    /// Record `bytes` (a postcard body) on `topic` at `time_us` with sequence `seq`, as given.
-    pub fn write_bus_bytes(&mut self, topic: Topic, time_us: u64, seq: u32, bytes: &[u8]) -> Result<(), LogError> {
-        self.write(self.topic_channels[topic_index(topic)], time_us, seq, bytes)
+    /// Record `body`, the postcard body of a bus message of `topic`, as given (its time and
+    /// sequence are its header's). `Err` when it has no message header or is too long.
+    pub fn write_bus_body(&mut self, topic: Topic, body: &[u8]) -> Result<(), LogError> {
+        self.push_body(topic, body, false)
     }
 
-    /// Add the channels `/replay/fsw/...` of a what-if log: the fsw outputs replayed with
-    /// changed parameters, beside the recorded ones.
-    pub fn add_replay_channels(&mut self) -> Result<(), LogError> {
-        let mut channel_meta = BTreeMap::new();
-        channel_meta.insert("schema_version".to_owned(), interfaces::SCHEMA_VERSION.to_string());
-        channel_meta.insert("replayed".to_owned(), "true".to_owned());
-        for (slot, topic) in self.replay_channels.iter_mut().zip(Topic::ALL) {
-            if !topic.from_fsw() {
-                continue;
-            }
-            let schema_id = topic_index(topic) as u16 + 1;
-            *slot = self
-                .writer
-                .add_channel(
-                    schema_id,
-                    &format!("/replay{}", topic.name()),
-                    BUS_ENCODING,
-                    &channel_meta,
-                )
-                .map_err(|source| LogError::Write {
-                    path: self.path.clone(),
-                    action: "adding a replay channel",
-                    source,
-                })?;
-        }
-        Ok(())
+    /// Record, from now on, the fsw outputs [`LogWriter::write_replay_bus`] is given: a
+    /// what-if log's outputs replayed with changed parameters, beside the recorded ones.
+    /// They go into the bus blocks flagged as replayed; the reader hands them back on
+    /// `/replay/fsw/...` topics.
+    pub fn record_replayed_outputs(&mut self) {
+        self.replay_records = true;
     }
 
-    /// Record a replayed fsw output on its `/replay/...` channel (see
-    /// [`LogWriter::add_replay_channels`]).
+    /// Record a replayed fsw output (see [`LogWriter::record_replayed_outputs`]; ignored
+    /// before that call).
     pub fn write_replay_bus(&mut self, msg: &interfaces::BusMessage) -> Result<(), LogError> {
-        let channel = self.replay_channels[topic_index(msg.topic())];
-        if channel == 0 {
+        if !self.replay_records {
             return Ok(());
         }
-        self.write_body(channel, msg)
+        self.write_body(msg, true)
     }
 
-    /// Copy a message read from another SIL log onto this log's channel of the same topic
-    /// (bus, truth and end channels; messages of other channels are left out).
+    /// Copy a message read from another SIL log into this log (bus, truth and end
+    /// messages; messages of other channels are left out).
     pub fn copy_message(&mut self, m: &MessageRef<'_>) -> Result<(), LogError> {
         let channel = match m.bus_topic() {
-            Some(t) => self.topic_channels[topic_index(t)],
+            Some(t) => return self.push_body(t, m.data, false),
             None if m.topic == TRUTH_TOPIC => self.truth_channel,
             None if m.topic == END_TOPIC => self.end_channel,
             None => return Ok(()),
         };
-        let header = MessageHeader {
-            channel_id: channel,
-            sequence: m.sequence,
-            log_time: m.log_time_ns,
-            publish_time: m.log_time_ns,
-        };
-        self.writer
-            .write_to_known_channel(&header, m.data)
-            .map_err(|source| LogError::Write {
-                path: self.path.clone(),
-                action: "copying a message",
-                source,
-            })
+        self.write_ns(channel, m.log_time_ns, m.sequence, m.data)
     }
 
-    /// Write a metadata record.
+    /// Write a metadata record (after the open blocks).
     pub fn write_metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<(), LogError> {
+        self.close_blocks()?;
         self.writer
             .write_metadata(&Metadata {
                 name: name.to_owned(),
@@ -587,6 +627,7 @@ impl LogWriter {
     /// End the current chunk and hand everything written so far to the OS: a crash after
     /// this loses nothing before it (chunks otherwise close every ~768 KiB of messages).
     pub fn flush(&mut self) -> Result<(), LogError> {
+        self.close_blocks()?;
         self.writer.flush().map_err(|source| LogError::Write {
             path: self.path.clone(),
             action: "flushing a chunk",
@@ -601,6 +642,7 @@ impl LogWriter {
         V: Into<String>,
     {
         let metadata = entries.into_iter().map(|(k, v)| (k.into(), v.into())).collect();
+        self.close_blocks()?;
         self.writer
             .write_metadata(&Metadata {
                 name: SUMMARY_NAME.to_owned(),
@@ -617,6 +659,7 @@ impl LogWriter {
     /// summary (dropping the writer lets mcap finish it, but errors are then lost and the
     /// summary order is not canonical).
     pub fn finish(mut self) -> Result<(), LogError> {
+        self.close_blocks()?;
         let path = self.path.clone();
         self.writer.finish().map_err(|source| LogError::Write {
             path: path.clone(),
@@ -638,9 +681,32 @@ impl LogWriter {
     }
 }
 
-/// Index of `topic` in [`Topic::ALL`] (= its channel id − 1 and schema id − 1).
-fn topic_index(topic: Topic) -> usize {
-    Topic::ALL.iter().position(|t| *t == topic).unwrap_or_default()
+/// The schema text of the bus-block channels: the layout and the topic table.
+fn bus_block_schema_text() -> String {
+    let mut text = format!(
+        "Bus blocks, block format {}, interfaces::SCHEMA_VERSION = {}.\n\
+         Each message is a block of consecutive bus messages in bus order (layout: \
+         sil::bus_block, sil/src/bus_block.rs): u8 format, u32 LE record count R, R topic \
+         indices, R body lengths, then per topic (in index order) the bodies XOR-delta coded \
+         and byte-plane shuffled. Each body is postcard(interfaces::BusMessage) (decode with \
+         postcard::from_bytes::<interfaces::BusMessage>); on the bus it travelled as the \
+         frame COBS(body ++ CRC-32 little-endian) ++ 0x00 (interfaces::wire::encode).\n\
+         Topic indices:\n",
+        crate::bus_block::BLOCK_FORMAT,
+        interfaces::SCHEMA_VERSION
+    );
+    for (i, t) in Topic::ALL.iter().enumerate() {
+        text.push_str(&format!("{i} {} {}\n", t.name(), t.type_name()));
+    }
+    text
+}
+
+/// `/replay` + the topic's name, for the records of a [`REPLAY_BUS_TOPIC`] block.
+fn replay_topic_name(topic: Topic) -> &'static str {
+    static NAMES: std::sync::LazyLock<Vec<String>> =
+        std::sync::LazyLock::new(|| Topic::ALL.iter().map(|t| format!("/replay{}", t.name())).collect());
+    let i = Topic::ALL.iter().position(|t| *t == topic).unwrap_or_default();
+    NAMES.get(i).map_or("/replay", String::as_str)
 }
 
 /// mcap 0.24 writes the summary's schema and channel records in `HashMap` order (random per
@@ -867,7 +933,7 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         });
     }
     let mut walker = Walker {
-        topics: BTreeMap::new(),
+        channels: BTreeMap::new(),
         end: StreamEnd {
             messages: 0,
             stopped_by_caller: false,
@@ -876,6 +942,12 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         last_time_ns: None,
         file_len,
         saw_header: false,
+        pending: std::collections::VecDeque::new(),
+        points: std::collections::VecDeque::new(),
+        released: 0,
+        arena: Vec::new(),
+        decoded: Vec::new(),
+        decoded_points: Vec::new(),
     };
     let mut pos: u64 = 8;
     let mut body = Vec::new();
@@ -941,6 +1013,16 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         }
         pos += 9 + len;
     }
+    // A complete file: the rest of the last block (none when every interleaved message
+    // was there). A damaged one: the records before the next missing message are out
+    // already; those after it are withheld, so that what is read is an exact prefix.
+    if !walker.end.stopped_by_caller && walker.end.damage.is_none() {
+        walker.points.clear();
+        let _ = walker.release(&mut on_item);
+    }
+    if let Some(d) = walker.end.damage.as_mut() {
+        d.last_time_ns = walker.last_time_ns;
+    }
     if !walker.saw_header {
         let reason = walker
             .end
@@ -955,13 +1037,39 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
     Ok(walker.end)
 }
 
+/// A channel as the reader sees it.
+struct ChannelInfo {
+    topic: String,
+    /// A bus-block channel.
+    block: bool,
+}
+
+/// A bus message of a block, waiting for its turn: its body is `arena[range]`.
+struct Pending {
+    topic: &'static str,
+    time_ns: u64,
+    seq: u32,
+    range: std::ops::Range<usize>,
+}
+
 /// State of [`stream_log`]'s walk over the records.
 struct Walker {
-    topics: BTreeMap<u16, String>,
+    channels: BTreeMap<u16, ChannelInfo>,
     end: StreamEnd,
     last_time_ns: Option<u64>,
     file_len: u64,
     saw_header: bool,
+    /// Bus messages of the last block not yet handed over, in order.
+    pending: std::collections::VecDeque<Pending>,
+    /// Where the messages still expected after the last block go: how many of its
+    /// records precede each.
+    points: std::collections::VecDeque<u32>,
+    /// Records of the last block handed over.
+    released: u32,
+    /// Bodies of the last block.
+    arena: Vec<u8>,
+    decoded: Vec<BlockRecord>,
+    decoded_points: Vec<u32>,
 }
 
 impl Walker {
@@ -988,12 +1096,20 @@ impl Walker {
                 ControlFlow::Continue(())
             }
             Record::Channel(c) => {
-                self.topics.insert(c.id, c.topic);
+                let block = c.message_encoding == BUS_BLOCK_ENCODING;
+                self.channels.insert(c.id, ChannelInfo { topic: c.topic, block });
                 ControlFlow::Continue(())
             }
-            Record::Metadata(m) => on_item(LogItem::Metadata(&m.name, &m.metadata)),
+            Record::Metadata(m) => {
+                // The writer writes a metadata record after the block and its messages.
+                self.points.clear();
+                if self.release(on_item).is_break() {
+                    return ControlFlow::Break(());
+                }
+                on_item(LogItem::Metadata(&m.name, &m.metadata))
+            }
             Record::Message { header, data } => {
-                let Some(topic) = self.topics.get(&header.channel_id) else {
+                let Some(channel) = self.channels.get(&header.channel_id) else {
                     self.damage(
                         offset,
                         format!(
@@ -1003,14 +1119,24 @@ impl Walker {
                     );
                     return ControlFlow::Break(());
                 };
+                if channel.block {
+                    return self.block(&data, header.log_time, offset, on_item);
+                }
                 self.end.messages += 1;
                 self.last_time_ns = Some(header.log_time);
-                on_item(LogItem::Message(MessageRef {
-                    topic,
+                let flow = on_item(LogItem::Message(MessageRef {
+                    topic: &channel.topic,
                     log_time_ns: header.log_time,
                     sequence: header.sequence,
                     data: &data,
-                }))
+                }));
+                if flow.is_break() {
+                    flow
+                } else {
+                    // It was the next message the block expected: on to the following one.
+                    self.points.pop_front();
+                    self.release(on_item)
+                }
             }
             _ => ControlFlow::Continue(()),
         };
@@ -1018,6 +1144,72 @@ impl Walker {
             self.end.stopped_by_caller = true;
         }
         flow
+    }
+
+    /// A bus block: the rest of the previous one first (in a complete file there is none),
+    /// then this one's records up to its first interleaved message.
+    fn block(
+        &mut self,
+        data: &[u8],
+        log_time_ns: u64,
+        offset: u64,
+        on_item: &mut impl FnMut(LogItem<'_>) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        self.points.clear();
+        if self.release(on_item).is_break() {
+            return ControlFlow::Break(());
+        }
+        self.arena.clear();
+        self.decoded.clear();
+        self.decoded_points.clear();
+        if let Err(e) = decode_block(data, &mut self.arena, &mut self.decoded, &mut self.decoded_points) {
+            self.damage(
+                offset,
+                format!(
+                    "a bus block at t = {:.3} s cannot be read ({e})",
+                    log_time_ns as f64 * 1e-9
+                ),
+            );
+            return ControlFlow::Break(());
+        }
+        self.pending.extend(self.decoded.drain(..).map(|r| Pending {
+            topic: if r.replayed {
+                replay_topic_name(r.topic)
+            } else {
+                r.topic.name()
+            },
+            time_ns: r.time_ns,
+            seq: r.seq,
+            range: r.range,
+        }));
+        self.points.extend(self.decoded_points.drain(..));
+        self.released = 0;
+        self.release(on_item)
+    }
+
+    /// Hand over the pending bus messages up to the next interleaved message expected (all
+    /// of them when none is).
+    fn release(&mut self, on_item: &mut impl FnMut(LogItem<'_>) -> ControlFlow<()>) -> ControlFlow<()> {
+        while let Some(p) = self.pending.front() {
+            if self.points.front().is_some_and(|&point| self.released >= point) {
+                break;
+            }
+            self.end.messages += 1;
+            self.last_time_ns = Some(p.time_ns);
+            let flow = on_item(LogItem::Message(MessageRef {
+                topic: p.topic,
+                log_time_ns: p.time_ns,
+                sequence: p.seq,
+                data: self.arena.get(p.range.clone()).unwrap_or_default(),
+            }));
+            self.pending.pop_front();
+            self.released += 1;
+            if flow.is_break() {
+                self.end.stopped_by_caller = true;
+                return ControlFlow::Break(());
+            }
+        }
+        ControlFlow::Continue(())
     }
 
     /// One chunk record at `offset` (`cut`: the file ends inside it, `body` is what is there).

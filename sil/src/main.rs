@@ -34,6 +34,24 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// End the flight at this simulated time [s] if it has not landed (default: the
+        /// scenario's `[stop] max_time_s`).
+        #[arg(long, value_name = "SECONDS")]
+        max_time_s: Option<f64>,
+        /// Processor in the loop: fly the fsw firmware under QEMU (mps2-an386, Cortex-M4F)
+        /// instead of the in-process fsw (`make fsw-firmware` builds it).
+        #[arg(long)]
+        pil: bool,
+        /// The firmware ELF for --pil.
+        #[arg(long, value_name = "ELF", requires = "pil", default_value = sil::pil::DEFAULT_FIRMWARE)]
+        firmware: PathBuf,
+        /// The QEMU binary for --pil.
+        #[arg(long, value_name = "PATH", requires = "pil", default_value = sil::pil::DEFAULT_QEMU)]
+        qemu: PathBuf,
+        /// An extra QEMU argument for --pil (repeat for several, e.g. `--qemu-arg=-plugin
+        /// --qemu-arg=./insn-per-tick.so,begin=0x...,end=0x...`).
+        #[arg(long = "qemu-arg", value_name = "ARG", requires = "pil", allow_hyphen_values = true)]
+        qemu_args: Vec<String>,
     },
     /// List the built-in scenarios.
     Scenarios,
@@ -208,8 +226,19 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             out,
             summary,
             quiet,
+            max_time_s,
+            pil,
+            firmware,
+            qemu,
+            qemu_args,
         } => {
-            let sc = scenario::load(&name).map_err(|e| e.to_string())?;
+            let mut sc = scenario::load(&name).map_err(|e| e.to_string())?;
+            if let Some(t) = max_time_s {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(format!("--max-time-s {t}: give a positive number of seconds"));
+                }
+                sc.scenario.stop.max_time_s = t;
+            }
             if let Some(dir) = out
                 .as_ref()
                 .and_then(|p| p.parent())
@@ -218,7 +247,17 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 std::fs::create_dir_all(dir)
                     .map_err(|e| format!("cannot create the directory {} for --out: {e}", dir.display()))?;
             }
-            tracing::info!(scenario = %sc.scenario.meta.name, seed, "run");
+            tracing::info!(scenario = %sc.scenario.meta.name, seed, pil, "run");
+            // Ctrl-C: end the flight after the current tick and finish the log; a second
+            // Ctrl-C exits at once.
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let flag = stop.clone();
+            ctrlc::set_handler(move || {
+                if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                    std::process::exit(130);
+                }
+            })
+            .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
             let result = run(
                 &sc,
                 &RunOptions {
@@ -226,17 +265,46 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     out: out.clone(),
                     progress: !quiet,
                     single_thread: false,
+                    pil: pil.then_some(sil::pil::PilOptions {
+                        firmware,
+                        qemu,
+                        qemu_args,
+                    }),
+                    stop: Some(stop),
                 },
-            )
-            .map_err(|e| e.to_string())?;
+            );
+            let result = match result {
+                Ok(r) => r,
+                Err(e) => {
+                    if let Some(path) = &out {
+                        if path.exists() {
+                            eprintln!(
+                                "the log {} holds the flight up to the failure (`sil inspect` shows why)",
+                                path.display()
+                            );
+                        }
+                    }
+                    return Err(e.to_string());
+                }
+            };
             let json = serde_json::to_string_pretty(&result.summary).map_err(|e| e.to_string())?;
             outln!("{json}");
             if let Some(path) = summary {
                 std::fs::write(&path, format!("{json}\n"))
                     .map_err(|e| format!("cannot write the summary to {}: {e}", path.display()))?;
             }
+            if let Some(report) = &result.pil_report {
+                eprintln!("{report}");
+            }
             if let Some(path) = out {
                 eprintln!("log written to {}", path.display());
+            }
+            if result.interrupted {
+                eprintln!(
+                    "interrupted at t = {:.2} s: the summary and the log cover the flight so far",
+                    result.final_truth.time_s
+                );
+                return Ok(ExitCode::from(130));
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -453,6 +521,9 @@ fn print_replay(r: &sil::review::ReplayReport, what_if: bool) {
         r.frames_compared,
         r.frames_identical
     );
+    if r.recorded_mode == "PIL" {
+        outln!("recorded processor in the loop: the firmware's frames, replayed on the host fsw");
+    }
     if let Some(rev) = &r.recorded_git_revision {
         outln!(
             "note: the log was written by revision {rev}, this build is {}",

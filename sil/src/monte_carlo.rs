@@ -439,6 +439,8 @@ fn fly_one(
                 out: None,
                 progress: false,
                 single_thread: true,
+                pil: None,
+                stop: None,
             },
         )
         .map_err(|e| format!("the run failed: {e}"))

@@ -146,12 +146,12 @@ fn recorded_run(path: &Path, map: &BTreeMap<String, String>) -> Result<RecordedR
         path: path.to_owned(),
         reason: "the `sil` metadata record lacks a required key".to_owned(),
     })?;
-    if meta.log_format != log::LOG_FORMAT_VERSION {
+    if !log::READABLE_LOG_FORMATS.contains(&meta.log_format) {
         return Err(ReviewError::Version {
             path: path.to_owned(),
             what: "log format",
             log: meta.log_format.to_string(),
-            this: log::LOG_FORMAT_VERSION.to_string(),
+            this: format!("{:?}", log::READABLE_LOG_FORMATS),
         });
     }
     if meta.schema_version != interfaces::SCHEMA_VERSION {
@@ -378,6 +378,9 @@ pub struct ReplayReport {
     pub signal_diffs: Vec<SignalDiff>,
     /// The git revision that wrote the log, when it is not this build's.
     pub recorded_git_revision: Option<String>,
+    /// The recorded run's mode (`SIL`, `PIL`: the firmware's frames, replayed here on the
+    /// host fsw, `WHAT-IF`).
+    pub recorded_mode: String,
     /// Where and why the log stopped early (the replay covers what precedes).
     pub damage: Option<String>,
     /// The what-if log written.
@@ -661,6 +664,7 @@ impl Replayer<'_> {
         if run.meta.git_revision != log::GIT_REVISION {
             self.report.recorded_git_revision = Some(run.meta.git_revision.clone());
         }
+        self.report.recorded_mode.clone_from(&run.meta.mode);
         let (scenario, changes) = if self.options.is_what_if() {
             apply_overrides(&run.scenario, self.options)?
         } else {
@@ -674,7 +678,7 @@ impl Replayer<'_> {
             let mut meta = run.meta.clone();
             meta.mode = "WHAT-IF".to_owned();
             let mut w = LogWriter::create(out, &meta)?;
-            w.add_replay_channels()?;
+            w.record_replayed_outputs();
             let mut what = BTreeMap::new();
             what.insert("source_log".to_owned(), self.path.display().to_string());
             what.insert("changes".to_owned(), self.report.changes.join("\n"));
@@ -835,6 +839,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Revi
             changes: Vec::new(),
             signal_diffs: Vec::new(),
             recorded_git_revision: None,
+            recorded_mode: String::new(),
             damage: None,
             out: options.out.clone(),
         },

@@ -14,6 +14,8 @@
 //! taken as zero: the command for t_k acts from t_k.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::thread;
 use std::time::Instant;
 
@@ -24,9 +26,12 @@ use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
 use interfaces::{BusMessage, Header, TickSync};
 use plant::{Plant, Sensors, Truth};
 
+use std::collections::BTreeMap;
+
 use crate::fold::{EndRecord, FlightFold, TouchdownRecord};
 use crate::foxglove::JsonChannels;
 use crate::log::{LogError, LogMetadata, LogWriter};
+use crate::pil::{PilEnd, PilError, PilLink, PilOptions};
 use crate::scenario::LoadedScenario;
 use crate::series::Series;
 use crate::summary::Summary;
@@ -44,6 +49,26 @@ pub struct RunOptions {
     /// channels: the same frames in the same order, so the same log and summary. For
     /// campaigns that run one flight per core.
     pub single_thread: bool,
+    /// Processor in the loop: fly the fsw firmware under QEMU instead of the in-process
+    /// fsw ([`crate::pil`]).
+    pub pil: Option<PilOptions>,
+    /// Set from elsewhere (a Ctrl-C handler) to end the flight after the current tick; the
+    /// log is then finished as usual and [`RunOutput::interrupted`] says so.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl Default for RunOptions {
+    /// Seed 0, no log, no progress bar, two threads, in-process fsw.
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            out: None,
+            progress: false,
+            single_thread: false,
+            pil: None,
+            stop: None,
+        }
+    }
 }
 
 /// Why a run failed.
@@ -72,6 +97,8 @@ pub enum RunError {
     },
     /// A thread stopped unexpectedly.
     Thread(&'static str),
+    /// The processor-in-the-loop link failed (QEMU or the firmware).
+    Pil(PilError),
 }
 
 impl core::fmt::Display for RunError {
@@ -84,6 +111,7 @@ impl core::fmt::Display for RunError {
             RunError::BadFrame { time_s, error } => write!(f, "bad frame from the fsw at t = {time_s:.3} s: {error}"),
             RunError::MissingCommand { time_s } => write!(f, "the fsw sent no actuator command at t = {time_s:.3} s"),
             RunError::Thread(which) => write!(f, "the {which} thread stopped unexpectedly"),
+            RunError::Pil(e) => write!(f, "{e}"),
         }
     }
 }
@@ -111,12 +139,18 @@ pub struct RunOutput {
     pub final_truth: Truth,
     /// The run's time series at [`crate::series::SERIES_RATE_HZ`].
     pub series: Series,
+    /// The flight was stopped by [`RunOptions::stop`] before its end.
+    pub interrupted: bool,
+    /// Processor in the loop: the firmware's report at its exit (ticks, rejected frames,
+    /// peak stack).
+    pub pil_report: Option<String>,
 }
 
 /// The plant thread's result.
 struct PlantEnd {
     fold: FlightFold,
     end: EndRecord,
+    interrupted: bool,
 }
 
 /// Ticks per batch handed from the plant thread to the recorder thread.
@@ -270,6 +304,11 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let sensors = Sensors::new(&sc.plant.sensors, options.seed);
     let fsw_config = sc.fsw.clone();
     let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
+    // The firmware first: a missing QEMU or firmware fails before any file is written.
+    let endpoint = match &options.pil {
+        Some(pil) => FswEndpoint::Pil(Box::new(PilLink::start(pil, &fsw_config).map_err(RunError::Pil)?)),
+        None => FswEndpoint::InProcess(FswSide::new(fsw)),
+    };
     let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
     tracing::info!(
         scenario = %sc.meta.name,
@@ -285,8 +324,15 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
 
     let mut writer = match &options.out {
         Some(path) => {
-            let meta = LogMetadata::new(&sc.meta.name, &scenario.source, options.seed);
-            Some(LogWriter::create(path, &meta)?)
+            let mut meta = LogMetadata::new(&sc.meta.name, &scenario.source, options.seed);
+            if let FswEndpoint::Pil(link) = &endpoint {
+                meta.mode = "PIL".to_owned();
+                let mut w = LogWriter::create(path, &meta)?;
+                w.write_metadata(crate::log::PIL_METADATA_NAME, link.identity().to_map())?;
+                Some(w)
+            } else {
+                Some(LogWriter::create(path, &meta)?)
+            }
         }
         None => None,
     };
@@ -307,10 +353,11 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         bar: bar.clone(),
     };
 
-    let plant_side = PlantSide::new(plant, sensors, max_ticks, stop_at_touchdown, recorder);
-    let fsw_side = FswSide::new(fsw);
+    let mut plant_side = PlantSide::new(plant, sensors, max_ticks, stop_at_touchdown, recorder);
+    plant_side.stop = options.stop.clone();
+    let fsw_side = endpoint;
     let (plant_result, fsw_result) = if options.single_thread {
-        (run_inline(plant_side, fsw_side), Ok(()))
+        run_inline(plant_side, fsw_side)
     } else {
         let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
         let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
@@ -333,10 +380,26 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         Some(h) => Some(h.join().map_err(|_| RunError::Thread("recorder"))??),
         None => None,
     };
-    let end = plant_result?;
-    fsw_result?;
+    // On a failure the log keeps the flight up to it, finished (readable to the end), with
+    // the reason in a metadata record. The fsw side's error says more than the plant's
+    // "the fsw thread stopped".
+    let failure = match (plant_result, fsw_result) {
+        (_, Err(e)) | (Err(e), Ok(_)) => Err(e),
+        (Ok(end), Ok(pil_end)) => Ok((end, pil_end)),
+    };
+    let (end, pil_end) = match failure {
+        Ok(v) => v,
+        Err(e) => {
+            if let Some(mut w) = writer {
+                let reason = BTreeMap::from([("reason".to_owned(), e.to_string())]);
+                let _ = w.write_metadata(crate::log::RUN_ERROR_METADATA_NAME, reason);
+                let _ = w.finish();
+            }
+            return Err(e);
+        }
+    };
 
-    let PlantEnd { fold, end } = end;
+    let PlantEnd { fold, end, interrupted } = end;
     match &end.touchdown {
         Some(td) => tracing::info!(
             time_s = td.time_s,
@@ -365,6 +428,8 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         summary,
         final_truth: end.final_truth,
         series,
+        interrupted,
+        pil_report: pil_end.map(|e| e.report),
     })
 }
 
@@ -398,6 +463,9 @@ struct PlantSide {
     msgs: Vec<BusMessage>,
     tick: u64,
     truth: Truth,
+    /// Stop request (Ctrl-C), checked once per tick.
+    stop: Option<Arc<AtomicBool>>,
+    interrupted: bool,
 }
 
 impl PlantSide {
@@ -414,6 +482,8 @@ impl PlantSide {
             msgs: Vec::with_capacity(8),
             tick: 0,
             truth,
+            stop: None,
+            interrupted: false,
         }
     }
 
@@ -465,7 +535,16 @@ impl PlantSide {
             // The recorder stopped on an error: stop flying; the error comes from its join.
             return Ok(true);
         }
+        if self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+            self.interrupted = true;
+            return Ok(true);
+        }
         Ok((landed && self.stop_at_touchdown) || self.tick >= self.max_ticks)
+    }
+
+    /// The flight failed: hand what is recorded to the recorder (the log keeps it).
+    fn abort(mut self) {
+        let _ = self.recorder.flush();
     }
 
     fn finish(mut self) -> PlantEnd {
@@ -478,7 +557,11 @@ impl PlantSide {
         // A failed hand-over means the recorder stopped on an error, reported at its join.
         let _ = self.recorder.flush();
         drop(self.recorder);
-        PlantEnd { fold: self.fold, end }
+        PlantEnd {
+            fold: self.fold,
+            end,
+            interrupted: self.interrupted,
+        }
     }
 }
 
@@ -487,17 +570,25 @@ fn plant_thread(
     to_fsw: &Sender<Vec<u8>>,
     from_fsw: &Receiver<Vec<u8>>,
 ) -> Result<PlantEnd, RunError> {
-    loop {
-        let bytes = side.outgoing()?;
-        if to_fsw.send(bytes).is_err() {
-            return Err(RunError::Thread("fsw"));
+    let mut fly = || -> Result<(), RunError> {
+        loop {
+            let bytes = side.outgoing()?;
+            if to_fsw.send(bytes).is_err() {
+                return Err(RunError::Thread("fsw"));
+            }
+            let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
+            if side.incoming(&reply)? {
+                return Ok(());
+            }
         }
-        let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
-        if side.incoming(&reply)? {
-            break;
+    };
+    match fly() {
+        Ok(()) => Ok(side.finish()),
+        Err(e) => {
+            side.abort();
+            Err(e)
         }
     }
-    Ok(side.finish())
 }
 
 /// The flight software's side of the lockstep: frames in, one step per tick boundary,
@@ -542,25 +633,65 @@ impl FswSide {
     }
 }
 
-fn fsw_thread(mut side: FswSide, from_plant: &Receiver<Vec<u8>>, to_plant: &Sender<Vec<u8>>) -> Result<(), RunError> {
+/// What answers the plant's frames: the fsw in this process, or the firmware under QEMU.
+// One per run, moved once: the size of the in-process variant costs nothing.
+#[allow(clippy::large_enum_variant)]
+enum FswEndpoint {
+    InProcess(FswSide),
+    Pil(Box<PilLink>),
+}
+
+impl FswEndpoint {
+    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
+        match self {
+            FswEndpoint::InProcess(side) => side.handle(bytes),
+            FswEndpoint::Pil(link) => link.exchange(bytes).map_err(RunError::Pil),
+        }
+    }
+
+    /// The flight is over: for the firmware, close its input and check its exit.
+    fn finish(self) -> Result<Option<PilEnd>, RunError> {
+        match self {
+            FswEndpoint::InProcess(_) => Ok(None),
+            FswEndpoint::Pil(link) => link.finish().map(Some).map_err(RunError::Pil),
+        }
+    }
+}
+
+fn fsw_thread(
+    mut side: FswEndpoint,
+    from_plant: &Receiver<Vec<u8>>,
+    to_plant: &Sender<Vec<u8>>,
+) -> Result<Option<PilEnd>, RunError> {
     while let Ok(bytes) = recv_spin(from_plant) {
         let reply = side.handle(&bytes)?;
         if to_plant.send(reply).is_err() {
             break;
         }
     }
-    Ok(())
+    side.finish()
 }
 
 /// Both sides in the calling thread, alternating: the same frames in the same order as
 /// the threaded run, so the same bytes and the same summary.
-fn run_inline(mut plant: PlantSide, mut fsw: FswSide) -> Result<PlantEnd, RunError> {
-    loop {
-        let bytes = plant.outgoing()?;
-        let reply = fsw.handle(&bytes)?;
-        if plant.incoming(&reply)? {
-            break;
+fn run_inline(
+    mut plant: PlantSide,
+    mut fsw: FswEndpoint,
+) -> (Result<PlantEnd, RunError>, Result<Option<PilEnd>, RunError>) {
+    let mut fly = || -> Result<(), RunError> {
+        loop {
+            let bytes = plant.outgoing()?;
+            let reply = fsw.handle(&bytes)?;
+            if plant.incoming(&reply)? {
+                return Ok(());
+            }
+        }
+    };
+    match fly() {
+        Ok(()) => (Ok(plant.finish()), fsw.finish()),
+        Err(e) => {
+            plant.abort();
+            (Err(e), Ok(None))
         }
     }
-    Ok(plant.finish())
 }

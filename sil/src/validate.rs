@@ -397,6 +397,8 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
                 out: None,
                 progress,
                 single_thread: false,
+                pil: None,
+                stop: None,
             },
         )
         .map_err(ValidateError::Run)?

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use interfaces::Topic;
+use interfaces::{ActuatorCommand, BusMessage, GyroSample, Header, MotorTelemetry, TickSync, Topic};
 use serde::Serialize;
 use sil::log::{self, LogContents, LogError, LogMetadata, LogWriter, LoggedMessage};
 
@@ -16,15 +16,16 @@ struct Truth {
 
 const SOURCE: &str = "[scenario]\nname = \"ballistic\"\ndescription = \"d\"\n";
 
-fn frame(tag: u8, len: usize) -> Vec<u8> {
-    // Frame-like bytes: non-zero body, 0x00 delimiter.
-    let mut f: Vec<u8> = (0..len).map(|i| 1 + (tag as usize * 31 + i) as u8 % 250).collect();
-    f.push(0);
-    f
+fn header(seq: u32, time_us: u64) -> Header {
+    Header { seq, time_us }
+}
+
+fn body(msg: &BusMessage) -> Vec<u8> {
+    postcard::to_allocvec(msg).unwrap()
 }
 
 /// Write a small run: `ticks` fsw ticks at 50 Hz, gyro + tick + actuator every tick,
-/// nav fix and truth every 5th, one flush (chunk boundary) midway.
+/// motor telemetry and truth every 5th, one flush (chunk boundary) midway.
 fn write_run(path: &Path, ticks: u32) -> Vec<LoggedMessage> {
     let meta = LogMetadata::new("ballistic", SOURCE, 42);
     let mut w = LogWriter::create(path, &meta).expect("create");
@@ -43,16 +44,30 @@ fn write_run(path: &Path, ticks: u32) -> Vec<LoggedMessage> {
             w.flush().expect("flush");
         }
         // Written out of channel order within a tick: reading sorts by (time, channel).
-        let a = frame(7, 12 + k as usize % 5);
-        w.write_bus_bytes(Topic::Actuator, t, k, &a).unwrap();
+        let a = body(&BusMessage::Actuator(ActuatorCommand {
+            header: header(k, t),
+            motor_voltage_v: [0.01 * k as f32, -0.02],
+            delta_a_m: 1e-3 * (k % 5) as f32,
+            delta_s_m: 0.0,
+            valid: true,
+        }));
+        w.write_bus_body(Topic::Actuator, &a).unwrap();
         push("/fsw/actuator", t, k, a);
-        let g = frame(1, 30);
-        w.write_bus_bytes(Topic::Gyro, t, k, &g).unwrap();
+        let g = body(&BusMessage::Gyro(GyroSample {
+            header: header(k, t),
+            omega_payload_body_radps: [0.1, -0.2 * k as f32, 0.3],
+            valid: true,
+        }));
+        w.write_bus_body(Topic::Gyro, &g).unwrap();
         push("/plant/gyro", t, k, g);
         if k % 5 == 0 {
-            let n = frame(3, 40);
-            w.write_bus_bytes(Topic::NavFix, t, k / 5, &n).unwrap();
-            push("/plant/nav_fix", t, k / 5, n);
+            let n = body(&BusMessage::Motor(MotorTelemetry {
+                header: header(k / 5, t),
+                pulley_angle_rad: [k as f32, 1.0],
+                ..MotorTelemetry::default()
+            }));
+            w.write_bus_body(Topic::Motor, &n).unwrap();
+            push("/plant/motor", t, k / 5, n);
             let truth = Truth {
                 time_s: t as f64 * 1e-6,
                 altitude_m: 40_000.0 - f64::from(k),
@@ -61,8 +76,11 @@ fn write_run(path: &Path, ticks: u32) -> Vec<LoggedMessage> {
             w.write_truth(t, k / 5, &truth).unwrap();
             push("/plant/truth", t, k / 5, serde_json::to_vec(&truth).unwrap());
         }
-        let tick = frame(6, 10);
-        w.write_bus_bytes(Topic::Tick, t, k, &tick).unwrap();
+        let tick = body(&BusMessage::Tick(TickSync {
+            header: header(k, t),
+            tick: u64::from(k),
+        }));
+        w.write_bus_body(Topic::Tick, &tick).unwrap();
         push("/plant/tick", t, k, tick);
     }
     w.write_summary([("outcome", "touchdown".to_owned()), ("ticks", ticks.to_string())])
@@ -88,7 +106,7 @@ fn round_trip_messages_and_metadata() {
     assert!(!contents.truncated);
     assert_eq!(contents.messages.len(), 20 * 3 + 4 * 2);
     assert_eq!(contents.messages, expected);
-    // Concrete first messages: t = 0, channel order gyro, nav fix, tick, actuator, truth.
+    // Concrete first messages: t = 0, channel order gyro, motor, tick, actuator, truth.
     let first: Vec<(&str, u64, u32)> = contents.messages[..5]
         .iter()
         .map(|m| (m.topic.as_str(), m.log_time_ns, m.sequence))
@@ -97,7 +115,7 @@ fn round_trip_messages_and_metadata() {
         first,
         [
             ("/plant/gyro", 0, 0),
-            ("/plant/nav_fix", 0, 0),
+            ("/plant/motor", 0, 0),
             ("/plant/tick", 0, 0),
             ("/fsw/actuator", 0, 0),
             ("/plant/truth", 0, 0)
@@ -136,6 +154,36 @@ fn round_trip_messages_and_metadata() {
 }
 
 #[test]
+fn the_reader_hands_every_message_back_in_the_order_it_was_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    write_run(&path, 12);
+    let mut got = Vec::new();
+    let end = log::stream_log(&path, |item| {
+        if let log::LogItem::Message(m) = item {
+            got.push((m.topic.to_owned(), m.log_time_ns / 20_000_000));
+        }
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert!(end.damage.is_none());
+    let mut want = Vec::new();
+    for k in 0..12u64 {
+        // Write order: actuator, gyro, motor, truth, tick (the bus messages are stored in
+        // blocks, the truth records after them: the reader puts them back in between).
+        want.push(("/fsw/actuator".to_owned(), k));
+        want.push(("/plant/gyro".to_owned(), k));
+        if k % 5 == 0 {
+            want.push(("/plant/motor".to_owned(), k));
+            want.push(("/plant/truth".to_owned(), k));
+        }
+        want.push(("/plant/tick".to_owned(), k));
+    }
+    assert_eq!(got, want);
+    assert_eq!(end.messages, want.len() as u64);
+}
+
+#[test]
 fn layout_channels_schemas_and_encodings() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
@@ -144,20 +192,23 @@ fn layout_channels_schemas_and_encodings() {
     let summary = mcap::Summary::read(&bytes).unwrap().expect("has a summary");
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|c| c.id);
-    assert_eq!(channels.len(), Topic::ALL.len() + 2);
+    assert_eq!(channels.len(), 3);
+    let bus = channels[0];
+    assert_eq!((bus.id, bus.topic.as_str()), (1, "/bus"));
+    assert_eq!(bus.message_encoding, "sil-bus-block");
+    let schema = bus.schema.as_ref().expect("schema");
+    assert_eq!(schema.name, "sil::bus_block");
+    assert_eq!(schema.encoding, "sil-bus-block-text");
+    let text = std::str::from_utf8(&schema.data).unwrap();
+    assert!(text.contains(&format!("SCHEMA_VERSION = {}", interfaces::SCHEMA_VERSION)));
+    // The schema text lists every topic with its index and type.
     for (i, topic) in Topic::ALL.iter().enumerate() {
-        let c = channels[i];
-        assert_eq!(c.id as usize, i + 1);
-        assert_eq!(c.topic, topic.name());
-        assert_eq!(c.message_encoding, "postcard");
-        let schema = c.schema.as_ref().expect("schema");
-        assert_eq!(schema.name, topic.type_name());
-        assert_eq!(schema.encoding, "rust-postcard");
-        let text = std::str::from_utf8(&schema.data).unwrap();
-        assert!(text.starts_with(topic.type_name()));
-        assert!(text.contains(&format!("SCHEMA_VERSION = {}", interfaces::SCHEMA_VERSION)));
+        assert!(
+            text.contains(&format!("\n{i} {} {}\n", topic.name(), topic.type_name())),
+            "{text}"
+        );
     }
-    let truth = channels[Topic::ALL.len()];
+    let truth = channels[1];
     assert_eq!(
         (truth.topic.as_str(), truth.message_encoding.as_str()),
         ("/plant/truth", "json")
@@ -166,14 +217,42 @@ fn layout_channels_schemas_and_encodings() {
     assert_eq!(schema.encoding, "jsonschema");
     let js: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
     assert_eq!(js["type"], "object");
-    let end = channels[Topic::ALL.len() + 1];
+    let end = channels[2];
     assert_eq!(
         (end.topic.as_str(), end.message_encoding.as_str()),
         ("/plant/end", "json")
     );
+    // Two bus blocks (tick 0, flushed at tick 1; ticks 1–2 at the end) and one truth.
     let stats = summary.stats.expect("statistics");
-    assert_eq!(stats.message_count, 3 * 3 + 2);
-    assert_eq!(stats.message_end_time, 40_000_000);
+    assert_eq!(stats.message_count, 3);
+    assert_eq!(stats.message_end_time, 20_000_000);
+    let blocks: Vec<Vec<(Topic, u64, u32)>> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/bus")
+        .map(|m| {
+            sil::bus_block::split_block(&m.data)
+                .unwrap()
+                .into_iter()
+                .map(|r| (r.topic, r.time_ns, r.seq))
+                .collect()
+        })
+        .collect();
+    use Topic::{Actuator, Gyro, Motor, Tick};
+    assert_eq!(
+        blocks,
+        [
+            vec![(Actuator, 0, 0), (Gyro, 0, 0), (Motor, 0, 0), (Tick, 0, 0)],
+            vec![
+                (Actuator, 20_000_000, 1),
+                (Gyro, 20_000_000, 1),
+                (Tick, 20_000_000, 1),
+                (Actuator, 40_000_000, 2),
+                (Gyro, 40_000_000, 2),
+                (Tick, 40_000_000, 2)
+            ]
+        ]
+    );
     // Summary section records in id order (canonicalized by finish).
     let mut in_summary = false;
     let (mut schema_ids, mut channel_ids) = (Vec::new(), Vec::new());
@@ -185,8 +264,8 @@ fn layout_channels_schemas_and_encodings() {
             _ => {}
         }
     }
-    assert_eq!(schema_ids, (1..=14).collect::<Vec<u16>>());
-    assert_eq!(channel_ids, (1..=14).collect::<Vec<u16>>());
+    assert_eq!(schema_ids, (1..=3).collect::<Vec<u16>>());
+    assert_eq!(channel_ids, (1..=3).collect::<Vec<u16>>());
     // The footer's summary CRC matches the reordered summary section.
     let footer = mcap::read::footer(&bytes).unwrap();
     let footer_crc_end = bytes.len() - 8 - 4;

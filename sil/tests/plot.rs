@@ -20,6 +20,8 @@ fn fly(sc: &LoadedScenario, out: &Path) {
             out: Some(out.to_path_buf()),
             progress: false,
             single_thread: true,
+            pil: None,
+            stop: None,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));

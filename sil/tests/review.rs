@@ -25,6 +25,8 @@ fn fly(sc: &LoadedScenario, seed: u64, out: &Path) -> sil::run::RunOutput {
             out: Some(out.to_owned()),
             progress: false,
             single_thread: true,
+            pil: None,
+            stop: None,
         },
     )
     .expect("run")
@@ -82,6 +84,29 @@ fn every_builtin_scenario_replays_bit_for_bit() {
         );
         std::fs::remove_file(&path).unwrap();
     }
+}
+
+#[test]
+fn a_whole_descent_with_sensor_noise_logs_under_150_mb() {
+    // The largest log of the built-in scenarios: Table 13.1 sensor noise, gusts and the
+    // navigation filter (noisy f32 samples compress least), every reviewer channel.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("nav.mcap");
+    let out = fly(&scenario::load("blast_of_wind_nav").unwrap(), 0, &log);
+    assert!(out.summary.touched_down && out.summary.descent_time_s.is_some_and(|t| t > 6000.0));
+    let size = std::fs::metadata(&log).unwrap().len();
+    assert!(size < 150_000_000, "log of {size} bytes");
+    // Every bus message of the descent comes back: three to five fsw frames a tick.
+    let mut fsw_messages = 0u64;
+    let end = log::stream_log(&log, |item| {
+        if let LogItem::Message(m) = item {
+            fsw_messages += u64::from(m.bus_topic().is_some_and(|t| t.from_fsw()));
+        }
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert!(end.damage.is_none());
+    assert_eq!(fsw_messages, out.summary.frames_from_fsw);
 }
 
 #[test]
@@ -224,13 +249,18 @@ fn every_channel_decodes_with_the_mcap_reader_and_json_matches_its_schema() {
         let m = m.expect("the mcap crate reads every message");
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
         match m.channel.message_encoding.as_str() {
-            "postcard" => {
-                let msg = log::decode_bus(&m.data).expect("postcard body decodes");
-                assert_eq!(msg.topic().name(), m.channel.topic);
-                assert_eq!(u64::from(msg.header().seq), u64::from(m.sequence));
-                assert_eq!(msg.header().time_us * 1000, m.log_time);
-                let schema = m.channel.schema.as_ref().unwrap();
-                assert_eq!(schema.name, msg.topic().type_name());
+            "sil-bus-block" => {
+                assert_eq!(m.channel.topic, "/bus");
+                assert_eq!(m.channel.schema.as_ref().unwrap().name, "sil::bus_block");
+                let records = sil::bus_block::split_block(&m.data).expect("a bus block splits");
+                assert_eq!(records[0].time_ns, m.log_time);
+                for r in records {
+                    let msg = log::decode_bus(&r.body).expect("postcard body decodes");
+                    assert_eq!(msg.topic(), r.topic);
+                    assert_eq!(msg.header().seq, r.seq);
+                    assert_eq!(msg.header().time_us * 1000, r.time_ns);
+                    *per_topic.entry(r.topic.name().to_owned()).or_default() += 1;
+                }
             }
             "json" => {
                 let schema = m.channel.schema.as_ref().expect("every JSON channel has a schema");

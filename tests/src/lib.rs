@@ -27,6 +27,8 @@ pub fn fly(sc: &LoadedScenario, seed: u64, out: Option<&Path>) -> RunOutput {
             out: out.map(Path::to_path_buf),
             progress: false,
             single_thread: false,
+            pil: None,
+            stop: None,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"))

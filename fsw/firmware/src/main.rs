@@ -11,8 +11,10 @@
 //! The configuration comes first, once; then the frames, in any chunking. Each frame is
 //! handled as the SIL's `FswSide` does (sil/src/run.rs): split, decode, push into the
 //! `InputAssembler`, and at every `TickSync` step the fsw and write the frames of
-//! `FswOutputs::bus_messages()` to standard output (`SYS_WRITE`), one write per tick. A
-//! frame that does not split or decode counts as rejected (`InputAssembler::reject_frame`).
+//! `FswOutputs::bus_messages()` to standard output (`SYS_WRITE`), one write per tick,
+//! followed by one more `0x00`: an empty frame, which no wire frame can be, ends the
+//! tick's reply (the host, `sil/src/pil.rs`, reads up to it). A frame that does not split
+//! or decode counts as rejected (`InputAssembler::reject_frame`).
 //! End of the input: a line of statistics on standard error, exit status 0.
 //!
 //! A bad configuration, a panic or a fault: a message on standard error and exit status 1
@@ -226,8 +228,11 @@ struct State {
     assembler: &'static mut InputAssembler,
     splitter: &'static mut FrameSplitter,
     rx: &'static mut [u8; RX_CHUNK],
-    tx: &'static mut [u8; TX_FRAMES * MAX_FRAME_LEN],
+    tx: &'static mut [u8; TX_LEN],
 }
+
+/// The reply buffer: the frames of one tick and the end-of-reply `0x00`.
+const TX_LEN: usize = TX_FRAMES * MAX_FRAME_LEN + 1;
 
 /// Read the configuration, build the fsw and put it with the buffers in statics.
 #[inline(never)]
@@ -247,8 +252,8 @@ fn start_up(host: Host) -> State {
     let Some((fsw, assembler, splitter)) = state else {
         fatal(format_args!("singleton"))
     };
-    let bufs = cortex_m::singleton!(: ([u8; RX_CHUNK], [u8; TX_FRAMES * MAX_FRAME_LEN]) =
-        ([0; RX_CHUNK], [0; TX_FRAMES * MAX_FRAME_LEN]));
+    let bufs = cortex_m::singleton!(: ([u8; RX_CHUNK], [u8; TX_LEN]) =
+        ([0; RX_CHUNK], [0; TX_LEN]));
     let Some((rx, tx)) = bufs else {
         fatal(format_args!("singleton"))
     };
@@ -310,7 +315,12 @@ fn run(host: Host, s: State) -> RunEnd {
                     Err(e) => fatal(format_args!("cannot encode a reply: {e}")),
                 }
             }
-            host.write_all(tx.get(..len).unwrap_or_default());
+            // End of the tick's reply: an empty frame.
+            let Some(end) = tx.get_mut(len) else {
+                fatal(format_args!("tx buffer"))
+            };
+            *end = 0;
+            host.write_all(tx.get(..len + 1).unwrap_or_default());
         }
     }
 }

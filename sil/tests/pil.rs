@@ -1,0 +1,314 @@
+//! Processor in the loop: the fsw firmware under QEMU flying the plant (`sil run --pil`).
+//!
+//! The tests that fly need `qemu-system-arm` and the firmware (`make fsw-firmware`); they
+//! are `#[ignore]`d in a plain `cargo test` and run by `make pil-test` (CI), where a
+//! missing QEMU or firmware fails them. `SIL_PIL_FIRMWARE` overrides the firmware path.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use sil::log::{self, LogItem};
+use sil::review::{self, ReplayOptions};
+use sil::run::{run, RunOptions};
+use sil::scenario;
+
+fn sil_bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sil"))
+}
+
+fn firmware() -> PathBuf {
+    let path = std::env::var_os("SIL_PIL_FIRMWARE").map_or_else(
+        || {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join(sil::pil::DEFAULT_FIRMWARE)
+        },
+        PathBuf::from,
+    );
+    assert!(
+        path.is_file(),
+        "no firmware at {}: build it with `make fsw-firmware`",
+        path.display()
+    );
+    path
+}
+
+/// (topic, time, sequence, bytes) of every message of a log, in order, and its metadata.
+type Messages = Vec<(String, u64, u32, Vec<u8>)>;
+
+fn read(
+    path: &Path,
+) -> (
+    Messages,
+    std::collections::BTreeMap<String, std::collections::BTreeMap<String, String>>,
+) {
+    let (mut msgs, mut meta) = (Vec::new(), std::collections::BTreeMap::new());
+    let end = log::stream_log(path, |item| {
+        match item {
+            LogItem::Message(m) => msgs.push((m.topic.to_owned(), m.log_time_ns, m.sequence, m.data.to_vec())),
+            LogItem::Metadata(name, map) => {
+                meta.insert(name.to_owned(), map.clone());
+            }
+        }
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert!(end.damage.is_none(), "{}: {:?}", path.display(), end.damage);
+    (msgs, meta)
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn the_firmware_flies_blast_of_wind_frame_for_frame_as_the_sil() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario::load("blast_of_wind").unwrap();
+    // 600 s: the blast starts at 200 s, the wind prediction refits at 300 s
+    // (`SIL_PIL_TEST_MAX_TIME_S=20000` flies the whole descent).
+    let max_time_s: f64 = std::env::var("SIL_PIL_TEST_MAX_TIME_S").map_or(600.0, |v| v.parse().unwrap());
+    sc.scenario.stop.max_time_s = max_time_s;
+    let (sil_log, pil_log) = (dir.path().join("sil.mcap"), dir.path().join("pil.mcap"));
+    let sil_out = run(
+        &sc,
+        &RunOptions {
+            out: Some(sil_log.clone()),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    let pil_out = run(
+        &sc,
+        &RunOptions {
+            out: Some(pil_log.clone()),
+            pil: Some(sil::pil::PilOptions {
+                firmware: firmware(),
+                ..sil::pil::PilOptions::default()
+            }),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    let report = pil_out.pil_report.clone().unwrap();
+    let ticks = (max_time_s * 100.0).min(pil_out.final_truth.time_s * 100.0 + 1.0) as u64;
+    assert!(
+        report.contains(&format!("{ticks} ticks, 0 frames rejected")),
+        "{report}"
+    );
+    // The same summary, number for number.
+    let strip = |s: &sil::summary::Summary| sil::summary::Summary {
+        wall_time_s: 0.0,
+        ..s.clone()
+    };
+    assert_eq!(strip(&sil_out.summary), strip(&pil_out.summary));
+    // Every message of both logs, bus frames of both directions and truth, identical.
+    let (sil_msgs, sil_meta) = read(&sil_log);
+    let (pil_msgs, pil_meta) = read(&pil_log);
+    let fsw_frames = pil_msgs.iter().filter(|m| m.0.starts_with("/fsw/")).count();
+    assert!(fsw_frames as u64 >= ticks * 3, "{fsw_frames}");
+    assert_eq!(sil_msgs.len(), pil_msgs.len());
+    for (i, (a, b)) in sil_msgs.iter().zip(&pil_msgs).enumerate() {
+        assert!(
+            a == b,
+            "message {i} differs: SIL {} t = {} ns, PIL {} t = {} ns",
+            a.0,
+            a.1,
+            b.0,
+            b.1
+        );
+    }
+    assert_eq!(sil_meta["sil"]["mode"], "SIL");
+    assert_eq!(pil_meta["sil"]["mode"], "PIL");
+    let pil = &pil_meta["pil"];
+    assert!(pil["qemu_version"].contains("QEMU"), "{pil:?}");
+    assert_eq!(pil["firmware_crc32"].len(), 8);
+    assert!(pil["qemu_command"].contains("mps2-an386"));
+    // `sil replay` of the PIL log on the host fsw: the equivalence check, through the CLI.
+    let replay = review::replay(&pil_log, &ReplayOptions::default()).unwrap();
+    assert!(replay.identical(), "{:?}", replay.first_divergence);
+    assert_eq!(replay.frames_compared as usize, fsw_frames);
+    let cli = sil_bin().arg("replay").arg(&pil_log).output().unwrap();
+    let text = String::from_utf8_lossy(&cli.stdout);
+    assert_eq!(cli.status.code(), Some(0), "{text}");
+    assert!(text.contains("verdict: IDENTICAL"), "{text}");
+    assert!(text.contains("recorded processor in the loop"), "{text}");
+}
+
+/// The pid of `parent`'s QEMU child, once it is running (within 20 s).
+fn qemu_child_of(parent: u32) -> u32 {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+            let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+                continue;
+            };
+            let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+                continue;
+            };
+            // pid (comm) state ppid ...
+            let Some((comm, rest)) = stat.split_once(") ") else {
+                continue;
+            };
+            let ppid: u32 = rest.split(' ').nth(1).and_then(|p| p.parse().ok()).unwrap_or(0);
+            if ppid == parent && comm.contains("qemu-system") {
+                return pid;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("no QEMU child of {parent} appeared within 20 s");
+}
+
+/// `pid` has exited (no process, or a zombie) within 10 s.
+fn gone(pid: u32) -> bool {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while Instant::now() < deadline {
+        match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+            Err(_) => return true,
+            Ok(stat) if stat.split_once(") ").is_some_and(|(_, r)| r.starts_with('Z')) => return true,
+            Ok(_) => std::thread::sleep(Duration::from_millis(50)),
+        }
+    }
+    false
+}
+
+fn start_pil_run(log: &Path) -> Child {
+    sil_bin()
+        .args(["run", "--quiet", "--scenario", "blast_of_wind", "--pil", "--firmware"])
+        .arg(firmware())
+        .arg("--out")
+        .arg(log)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn signal(pid: u32, sig: &str) {
+    let ok = Command::new("kill").args([sig, &pid.to_string()]).status().unwrap();
+    assert!(ok.success());
+}
+
+fn stderr_of(child: Child) -> (Option<i32>, String) {
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn killing_sil_leaves_no_qemu_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = start_pil_run(&dir.path().join("k.mcap"));
+    let qemu = qemu_child_of(child.id());
+    std::thread::sleep(Duration::from_millis(500));
+    child.kill().unwrap(); // SIGKILL: sil can clean nothing up
+    child.wait().unwrap();
+    assert!(gone(qemu), "QEMU {qemu} still runs after sil was killed");
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn ctrl_c_ends_the_flight_stops_qemu_and_finishes_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("c.mcap");
+    let child = start_pil_run(&log_path);
+    let qemu = qemu_child_of(child.id());
+    std::thread::sleep(Duration::from_secs(1));
+    signal(child.id(), "-INT");
+    let (code, err) = stderr_of(child);
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted at t = "), "{err}");
+    assert!(gone(qemu), "QEMU {qemu} still runs after Ctrl-C");
+    // A complete log (summary written) of the flight so far.
+    let (msgs, meta) = read(&log_path);
+    assert!(msgs.iter().any(|m| m.0 == "/plant/end"));
+    assert_eq!(meta["summary"]["touched_down"], "false");
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn a_firmware_that_dies_mid_flight_is_a_clear_error_and_the_log_keeps_the_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("d.mcap");
+    let child = start_pil_run(&log_path);
+    let qemu = qemu_child_of(child.id());
+    std::thread::sleep(Duration::from_secs(1));
+    signal(qemu, "-KILL"); // as a crashed emulator or a firmware gone silent
+    let (code, err) = stderr_of(child);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("error: the PIL firmware exited") && err.contains("at t = "),
+        "{err}"
+    );
+    assert!(err.contains("holds the flight up to the failure"), "{err}");
+    let (msgs, meta) = read(&log_path);
+    assert!(meta["run_error"]["reason"].contains("PIL firmware"), "{meta:?}");
+    let ticks = msgs.iter().filter(|m| m.0 == "/plant/tick").count();
+    let replies = msgs.iter().filter(|m| m.0 == "/fsw/actuator").count();
+    assert!(ticks > 100, "{ticks} ticks recorded");
+    // Every recorded tick but the one that got no answer has its command.
+    assert_eq!(replies + 1, ticks);
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn a_file_that_is_no_firmware_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.elf");
+    std::fs::write(&junk, b"not an ELF").unwrap();
+    let out = sil_bin()
+        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
+        .arg(&junk)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the PIL firmware exited") && err.contains("t = 0.000 s"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_missing_firmware_or_qemu_is_a_clear_error_before_any_log_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("never.mcap");
+    let out = sil_bin()
+        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
+        .arg(dir.path().join("no-such.elf"))
+        .arg("--out")
+        .arg(&log_path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no-such.elf cannot be read") && err.contains("make fsw-firmware"),
+        "{err}"
+    );
+    assert!(!log_path.exists());
+    // Any readable file as firmware, a QEMU that is not there.
+    let out = sil_bin()
+        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
+        .arg(env!("CARGO_BIN_EXE_sil"))
+        .args(["--qemu", "/nonexistent/qemu-system-arm", "--out"])
+        .arg(&log_path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot start QEMU `/nonexistent/qemu-system-arm`")
+            && err.contains("apt-get install qemu-system-arm"),
+        "{err}"
+    );
+    assert!(!log_path.exists());
+    // --firmware belongs to --pil.
+    let out = sil_bin()
+        .args(["run", "--scenario", "ballistic", "--firmware", "x.elf"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--pil"));
+}
