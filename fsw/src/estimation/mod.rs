@@ -16,8 +16,9 @@ use wind_prediction::{WindPredictor, WindPredictorParams};
 
 /// The atmosphere estimators and when they run: the wind (13.2) at every navigation fix
 /// that comes with air data (10 Hz: fixes and air data share the tick grid), its forward
-/// prediction refitted at the configured times (13.1.4), and the density EKF (13.2) at
-/// every air-data sample.
+/// prediction refitted at the configured times (13.1.4; each fit spread over the ticks
+/// that follow, published when done, see [`WindPredictor::step_fit`]), and the density EKF
+/// (13.2) at every air-data sample.
 #[derive(Debug, Clone)]
 pub struct AtmosphereEstimator {
     wind: WindEstimator,
@@ -54,9 +55,9 @@ impl AtmosphereEstimator {
         self.last_wind = WindEstimate::INVALID;
     }
 
-    /// One tick: take the tick's fix and air data when both arrived, refit the profile
-    /// when an update time is reached, and report (the latest estimates are held between
-    /// updates).
+    /// One tick: take the tick's fix and air data when both arrived, start or advance the
+    /// refit of the profile (an update time reached, a fit job running), and report (the
+    /// latest estimates are held between updates).
     pub fn step(&mut self, inputs: &FswInputs, header: Header) -> AtmosphereTelemetry {
         let now_us = inputs.tick.header.time_us;
         let time_s = (now_us as f64 * 1e-6) as f32;
@@ -80,7 +81,9 @@ impl AtmosphereEstimator {
                 let _ = self.predictor.push(-fix.position_ned_m[2], time_s, [w[0], w[1]]);
             }
         }
-        let _ = self.predictor.update(time_s);
+        // Incremental refit: at most FIT_EVALUATIONS_PER_STEP sample evaluations per tick
+        // (the whole fit in one tick would be ≈ 27 ms on a 168 MHz Cortex-M4F).
+        let _ = self.predictor.step_fit(time_s);
         if let Some(air) = &inputs.air_data {
             let _ = self
                 .density
