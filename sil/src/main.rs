@@ -269,6 +269,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                         firmware,
                         qemu,
                         qemu_args,
+                        inject_panic_after_ticks: None,
                     }),
                     stop: Some(stop),
                 },

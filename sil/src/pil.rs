@@ -47,6 +47,9 @@ pub struct PilOptions {
     pub qemu: PathBuf,
     /// Extra arguments for QEMU (e.g. `-plugin ...` to count instructions).
     pub qemu_args: Vec<String>,
+    /// Fault injection, for tests of the host's handling: the firmware panics after this
+    /// many ticks (preamble magic `FSWP`, see `fsw/firmware/src/main.rs`).
+    pub inject_panic_after_ticks: Option<u64>,
 }
 
 impl Default for PilOptions {
@@ -55,6 +58,7 @@ impl Default for PilOptions {
             firmware: PathBuf::from(DEFAULT_FIRMWARE),
             qemu: PathBuf::from(DEFAULT_QEMU),
             qemu_args: Vec::new(),
+            inject_panic_after_ticks: None,
         }
     }
 }
@@ -218,14 +222,22 @@ impl core::fmt::Debug for PilLink {
     }
 }
 
-/// The configuration preamble the firmware reads first.
+/// The configuration preamble the firmware reads first (with a fault injection: the
+/// tick count after which it panics).
 #[must_use]
-pub fn config_preamble(config: &FswConfig) -> Vec<u8> {
+pub fn config_preamble(config: &FswConfig, panic_after_ticks: Option<u64>) -> Vec<u8> {
     let body = postcard::to_allocvec(config).unwrap_or_default();
-    let mut out = b"FSWC".to_vec();
+    let mut out = if panic_after_ticks.is_some() {
+        b"FSWP".to_vec()
+    } else {
+        b"FSWC".to_vec()
+    };
     out.extend_from_slice(&(body.len() as u32).to_le_bytes());
     out.extend_from_slice(&body);
     out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+    if let Some(k) = panic_after_ticks {
+        out.extend_from_slice(&k.to_le_bytes());
+    }
     out
 }
 
@@ -376,7 +388,7 @@ impl PilLink {
             ticks: 0,
             identity,
         };
-        link.send(&config_preamble(config))?;
+        link.send(&config_preamble(config, options.inject_panic_after_ticks))?;
         Ok(link)
     }
 

@@ -255,6 +255,41 @@ fn a_firmware_that_dies_mid_flight_is_a_clear_error_and_the_log_keeps_the_flight
 
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn a_firmware_panic_is_a_clear_error_and_the_log_keeps_the_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("p.mcap");
+    let sc = scenario::load("blast_of_wind").unwrap();
+    let err = run(
+        &sc,
+        &RunOptions {
+            out: Some(log_path.clone()),
+            pil: Some(sil::pil::PilOptions {
+                firmware: firmware(),
+                inject_panic_after_ticks: Some(1234),
+                ..sil::pil::PilOptions::default()
+            }),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    // The tick that got no answer is the 1235th, at t = 12.34 s.
+    assert!(
+        err.contains("the PIL firmware exited") && err.contains("at t = 12.340 s"),
+        "{err}"
+    );
+    assert!(
+        err.contains("fsw-firmware: panic") && err.contains("after 1234 ticks"),
+        "{err}"
+    );
+    let (msgs, meta) = read(&log_path);
+    assert!(meta["run_error"]["reason"].contains("panic"), "{meta:?}");
+    let count = |t: &str| msgs.iter().filter(|m| m.0 == t).count();
+    assert_eq!((count("/plant/tick"), count("/fsw/actuator")), (1235, 1234));
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
 fn a_file_that_is_no_firmware_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let junk = dir.path().join("junk.elf");

@@ -5,8 +5,12 @@
 //!
 //! ```text
 //! config  = "FSWC" ++ u32_le(n) ++ postcard(FswConfig) [n bytes] ++ u32_le(crc32(postcard bytes))
+//!         | "FSWP" ++ (the same) ++ u64_le(k)      fault injection: panic after k ticks
 //! frames  = the plant -> fsw wire frames of the SIL, COBS(postcard ++ CRC-32) ++ 0x00 each
 //! ```
+//!
+//! The `FSWP` form exists for the host's tests (sil/tests/pil.rs): it proves that a panic
+//! of the firmware reaches the host as a clear error with the log kept.
 //!
 //! The configuration comes first, once; then the frames, in any chunking. Each frame is
 //! handled as the SIL's `FswSide` does (sil/src/run.rs): split, decode, push into the
@@ -37,6 +41,8 @@ use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
 
 /// Magic of the configuration preamble.
 const CONFIG_MAGIC: [u8; 4] = *b"FSWC";
+/// Magic of the configuration preamble with a requested panic (fault injection).
+const CONFIG_PANIC_MAGIC: [u8; 4] = *b"FSWP";
 /// Largest postcard `FswConfig` accepted, in bytes.
 const CONFIG_MAX_LEN: usize = 4096;
 /// Bytes asked of the host per `SYS_READ`.
@@ -127,14 +133,16 @@ fn exit_failure() -> ! {
     }
 }
 
-/// Read and check the configuration preamble.
-fn read_config(host: Host, buf: &mut [u8; CONFIG_MAX_LEN + 4]) -> FswConfig {
+/// Read and check the configuration preamble; with the `FSWP` magic also the tick count
+/// after which to panic.
+fn read_config(host: Host, buf: &mut [u8; CONFIG_MAX_LEN + 4]) -> (FswConfig, Option<u64>) {
     let mut head = [0u8; 8];
     if !host.read_exact(&mut head) {
         fatal(format_args!("the input ended before the configuration"));
     }
     let (magic, len) = head.split_at(4);
-    if magic != CONFIG_MAGIC {
+    let inject_panic = magic == CONFIG_PANIC_MAGIC;
+    if magic != CONFIG_MAGIC && !inject_panic {
         fatal(format_args!(
             "the input does not start with the configuration magic \"FSWC\""
         ));
@@ -157,10 +165,18 @@ fn read_config(host: Host, buf: &mut [u8; CONFIG_MAX_LEN + 4]) -> FswConfig {
             "configuration CRC-32 mismatch: {received:#010x} sent, {computed:#010x} computed"
         ));
     }
-    match postcard::from_bytes::<FswConfig>(body) {
+    let config = match postcard::from_bytes::<FswConfig>(body) {
         Ok(config) => config,
         Err(e) => fatal(format_args!("the configuration does not decode: {e}")),
-    }
+    };
+    let panic_after = inject_panic.then(|| {
+        let mut k = [0u8; 8];
+        if !host.read_exact(&mut k) {
+            fatal(format_args!("the input ended inside the fault-injection tick count"));
+        }
+        u64::from_le_bytes(k)
+    });
+    (config, panic_after)
 }
 
 /// Paint the free stack below the caller again (after the start-up, whose temporaries
@@ -229,6 +245,8 @@ struct State {
     splitter: &'static mut FrameSplitter,
     rx: &'static mut [u8; RX_CHUNK],
     tx: &'static mut [u8; TX_LEN],
+    /// Fault injection: panic once this many ticks have been stepped.
+    panic_after: Option<u64>,
 }
 
 /// The reply buffer: the frames of one tick and the end-of-reply `0x00`.
@@ -241,7 +259,7 @@ fn start_up(host: Host) -> State {
     let Some(config_buf) = config_buf else {
         fatal(format_args!("singleton"))
     };
-    let config = read_config(host, config_buf);
+    let (config, panic_after) = read_config(host, config_buf);
     let fsw = match Fsw::new(&config) {
         Ok(fsw) => fsw,
         Err(e) => fatal(format_args!("invalid configuration: {e}")),
@@ -263,6 +281,7 @@ fn start_up(host: Host) -> State {
         splitter,
         rx,
         tx,
+        panic_after,
     }
 }
 
@@ -281,6 +300,7 @@ fn run(host: Host, s: State) -> RunEnd {
         splitter,
         rx,
         tx,
+        panic_after,
     } = s;
     let mut end = RunEnd { ticks: 0, rejected: 0 };
     loop {
@@ -301,6 +321,9 @@ fn run(host: Host, s: State) -> RunEnd {
                 continue;
             };
             let Some(inputs) = assembler.push(&msg) else { continue };
+            if panic_after == Some(end.ticks) {
+                panic!("fault injection: the host asked for a panic after {} ticks", end.ticks);
+            }
             pil_step_begin();
             let out = fsw.step(&inputs);
             pil_step_end();
