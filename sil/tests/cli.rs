@@ -113,3 +113,51 @@ fn truncated_log_is_reported_not_panicked_on() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8(out.stderr).unwrap().contains("short.mcap"));
 }
+
+#[test]
+fn ctrl_c_ends_a_run_after_the_current_tick_and_finishes_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("interrupted.mcap");
+    let child = sil()
+        .args(["run", "--quiet", "--scenario", "blast_of_wind_nav", "--out"])
+        .arg(&log)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The log exists once the handler is installed and the flight starts; then half a
+    // second into the flight (a whole descent takes ≈ 10 s), long before its end.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while !log.exists() && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted at t = "), "{err}");
+    // The summary of the flight so far is printed and recorded; the log reads to its end.
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["touched_down"], false);
+    let flown_s = summary["sim_time_s"].as_f64().unwrap();
+    assert!(flown_s > 10.0 && flown_s < 6000.0, "{flown_s}");
+    let contents = sil::log::read_log(&log).unwrap();
+    assert!(contents.damage.is_none(), "{:?}", contents.damage);
+    assert_eq!(contents.metadata["summary"]["touched_down"], "false");
+    let last_tick = contents
+        .messages
+        .iter()
+        .filter(|m| m.topic == "/plant/tick")
+        .map(|m| m.log_time_ns)
+        .max()
+        .unwrap();
+    assert!(
+        (last_tick as f64 * 1e-9 - flown_s).abs() < 0.011,
+        "{last_tick} ns vs {flown_s} s"
+    );
+}
