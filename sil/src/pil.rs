@@ -194,6 +194,20 @@ struct Qemu {
     child: Child,
 }
 
+impl Qemu {
+    /// Its exit status once it has exited, waiting at most `limit`; `None` if it still runs.
+    fn exit_within(&mut self, limit: Duration) -> Option<ExitStatus> {
+        let deadline = Instant::now() + limit;
+        loop {
+            match self.child.try_wait() {
+                Ok(Some(s)) => return Some(s),
+                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+                _ => return None,
+            }
+        }
+    }
+}
+
 impl Drop for Qemu {
     fn drop(&mut self) {
         if matches!(self.child.try_wait(), Ok(None)) {
@@ -417,15 +431,7 @@ impl PilLink {
     /// The firmware has gone: its exit status and standard error, QEMU reaped.
     fn stopped(&mut self) -> PilError {
         self.stdin = None;
-        let deadline = Instant::now() + Duration::from_secs(5);
-        let mut status = None;
-        while Instant::now() < deadline {
-            if let Ok(Some(s)) = self.qemu.child.try_wait() {
-                status = Some(s);
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let mut status = self.qemu.exit_within(Duration::from_secs(5));
         if status.is_none() {
             let _ = self.qemu.child.kill();
             status = self.qemu.child.wait().ok();
@@ -462,15 +468,7 @@ impl PilLink {
     /// End of the run: close the firmware's input and wait for it to exit.
     pub fn finish(mut self) -> Result<PilEnd, PilError> {
         self.stdin = None;
-        let deadline = Instant::now() + Duration::from_secs(10);
-        let status = loop {
-            match self.qemu.child.try_wait() {
-                Ok(Some(s)) => break Some(s),
-                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
-                _ => break None,
-            }
-        };
-        let Some(status) = status else {
+        let Some(status) = self.qemu.exit_within(Duration::from_secs(10)) else {
             let _ = self.qemu.child.kill();
             let stderr = self.take_stderr();
             return Err(PilError::FirmwareStopped {

@@ -175,6 +175,15 @@ fn gone(pid: u32) -> bool {
     false
 }
 
+/// `sil run --pil` of blast_of_wind recording to `log`, its QEMU's pid once QEMU is up, and
+/// `settle` later (well into the flight, long before its end).
+fn start_pil_run_and_wait(log: &Path, settle: Duration) -> (Child, u32) {
+    let child = start_pil_run(log);
+    let qemu = qemu_child_of(child.id());
+    std::thread::sleep(settle);
+    (child, qemu)
+}
+
 fn start_pil_run(log: &Path) -> Child {
     sil_bin()
         .args(["run", "--quiet", "--scenario", "blast_of_wind", "--pil", "--firmware"])
@@ -201,9 +210,7 @@ fn stderr_of(child: Child) -> (Option<i32>, String) {
 #[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
 fn killing_sil_leaves_no_qemu_behind() {
     let dir = tempfile::tempdir().unwrap();
-    let mut child = start_pil_run(&dir.path().join("k.mcap"));
-    let qemu = qemu_child_of(child.id());
-    std::thread::sleep(Duration::from_millis(500));
+    let (mut child, qemu) = start_pil_run_and_wait(&dir.path().join("k.mcap"), Duration::from_millis(500));
     child.kill().unwrap(); // SIGKILL: sil can clean nothing up
     child.wait().unwrap();
     assert!(gone(qemu), "QEMU {qemu} still runs after sil was killed");
@@ -214,9 +221,7 @@ fn killing_sil_leaves_no_qemu_behind() {
 fn ctrl_c_ends_the_flight_stops_qemu_and_finishes_the_log() {
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("c.mcap");
-    let child = start_pil_run(&log_path);
-    let qemu = qemu_child_of(child.id());
-    std::thread::sleep(Duration::from_secs(1));
+    let (child, qemu) = start_pil_run_and_wait(&log_path, Duration::from_secs(1));
     signal(child.id(), "-INT");
     let (code, err) = stderr_of(child);
     assert_eq!(code, Some(130), "{err}");
@@ -233,9 +238,7 @@ fn ctrl_c_ends_the_flight_stops_qemu_and_finishes_the_log() {
 fn a_firmware_that_dies_mid_flight_is_a_clear_error_and_the_log_keeps_the_flight() {
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("d.mcap");
-    let child = start_pil_run(&log_path);
-    let qemu = qemu_child_of(child.id());
-    std::thread::sleep(Duration::from_secs(1));
+    let (child, qemu) = start_pil_run_and_wait(&log_path, Duration::from_secs(1));
     signal(qemu, "-KILL"); // as a crashed emulator or a firmware gone silent
     let (code, err) = stderr_of(child);
     assert_eq!(code, Some(1), "{err}");
