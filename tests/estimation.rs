@@ -208,9 +208,10 @@ fn payload_attitude_in_gusts_follows_chapter_12() {
     let alpha_rw = wheels.camera_alpha_x_max_mrad.max(wheels.camera_alpha_y_max_mrad);
     assert!(alpha_rw > 100.0 * 2.5, "reaction-wheel pointing {alpha_rw} mrad");
     assert!((wheels.control_torque_max_nm - 0.4).abs() < 1e-6);
-    // §12.6, ideal torque after the first 20 s: |α| ≤ 2.5 mrad (thesis 2.27), peak torque
-    // ≤ 36 N·m (thesis 30). Payload rates: thesis 2.62 mrad/s with continuous gains that
-    // no 100 Hz law can fly; ours stay below 8 mrad/s (issue bar 3: not met, README).
+    // §12.6, ideal torque after the first 20 s, the law in the 200 Hz attitude loop:
+    // |α| ≤ 2.5 mrad (thesis 2.27), payload rate ≤ 3 mrad/s on every plant step (thesis
+    // 2.62; the summary holds the peak between its 10 Hz truth records), peak torque
+    // ≤ 36 N·m (thesis 30).
     assert!(
         ideal.camera_alpha_x_max_mrad <= 2.5,
         "{}",
@@ -223,5 +224,9 @@ fn payload_attitude_in_gusts_follows_chapter_12() {
     );
     assert!(ideal.control_torque_max_nm <= 36.0, "{}", ideal.control_torque_max_nm);
     assert!(ideal.control_torque_max_nm > 10.0, "{}", ideal.control_torque_max_nm);
-    assert!(ideal.payload_rate_max_mradps < 8.0, "{}", ideal.payload_rate_max_mradps);
+    assert!(
+        ideal.payload_rate_max_mradps <= 3.0,
+        "{}",
+        ideal.payload_rate_max_mradps
+    );
 }

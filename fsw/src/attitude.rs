@@ -41,6 +41,23 @@
 //! offset of 12.26), so these numbers assume attitude and rate knowledge well below a
 //! milliradian: the thesis feeds the true Euler angles (§12.5.2); with the 1 deg attitude
 //! noise of Table 13.1 no gain meets 2.5 mrad.
+//!
+//! **Why 100 Hz is not enough for the rate bar, and the fast loop.** The gust process of
+//! §12.1 is interpolated linearly between knots 0.1 s apart, so the wind's rate, and with
+//! it the apparent-mass and joint forces, jumps at every knot: the payload receives torque
+//! steps of ≈ 1–3 N·m. Whatever the gains, a step grows the rate for a whole period before
+//! the law answers, by d·T/I = 3.6 mrad/s for 3 N·m at 100 Hz, and the tick design then
+//! rings at its 38 rad/s crossover (through the 27° lag of the 10 Hz low-pass): measured on
+//! every plant step the payload rate peaks at 6.7 mrad/s in `gust_attitude`, over the
+//! 3 mrad/s bar. With `fast_loop` the law runs on every payload gyro sample at
+//! `interfaces::rates::ATTITUDE_FAST_RATE_HZ` = 200 Hz (the plant's step), on the gyro rate
+//! itself (`rate_input = gyro`: its white noise is 0.0045 mrad/s, the low-pass is not
+//! needed against it); [`AttitudeLawParams::fast_loop_ideal_torque`] is the design for it:
+//! K_d = 1500 N·m·s/rad (K_d·T/I = 0.90, close to deadbeat on the rate), K_p = 30000 N·m/rad
+//! (static stiffness 30084 N·m/rad: the thesis' 30 N·m peak torque as a constant
+//! disturbance is 1.0 mrad). Poles (T = 5 ms): (a) |z| = 0.892, (b) with a whole period of
+//! delay 0.978; stable in (a) for payload inertias 6–27.5 kg·m². Yaw K_p = 1000, K_d = 300:
+//! (a) 0.982, (b) 0.982.
 
 use crate::guidance::wrap_pi;
 use serde::{Deserialize, Serialize};
@@ -58,6 +75,20 @@ pub enum AttitudeActuator {
     ReactionWheels,
     /// Ideal external torque on the payload (§12.6, 12.57).
     IdealTorque,
+}
+
+/// Which payload rate the law's rate term uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttitudeRateInput {
+    /// The output of the gyro low-pass 12.25 (f_cut = `fsw.nav.gyro_cutoff_hz`), as the
+    /// thesis' law 12.55–12.56 writes it.
+    #[default]
+    Filtered,
+    /// The gyro samples themselves (bias-compensated). The 10 Hz low-pass lags 27° at the
+    /// 30 rad/s the discrete loops cross over at; against noise it is not needed (the
+    /// gyro's white noise σ_gv/√Δt is 0.0045 mrad/s at 200 Hz).
+    Gyro,
 }
 
 /// Parameters of the payload attitude law.
@@ -80,6 +111,12 @@ pub struct AttitudeLawParams {
     pub kd_nms_per_rad: [f32; 3],
     /// [N·m] torque limit per axis (∞ = none). Default 36, each in (0, ∞].
     pub max_torque_nm: [f32; 3],
+    /// Rate term input. Default `filtered` (12.55–12.56).
+    pub rate_input: AttitudeRateInput,
+    /// Run the law in the fast attitude loop: on every payload gyro sample at
+    /// `interfaces::rates::ATTITUDE_FAST_RATE_HZ` (the harness then adds the attitude
+    /// sub-ticks), not only once per fsw tick. Default false.
+    pub fast_loop: bool,
 }
 
 impl Default for AttitudeLawParams {
@@ -103,6 +140,8 @@ impl AttitudeLawParams {
             kp_nm_per_rad: [0.5, 0.1, 0.5],
             kd_nms_per_rad: [0.5, 0.1, 0.5],
             max_torque_nm: [0.4; 3],
+            rate_input: AttitudeRateInput::Filtered,
+            fast_loop: false,
         }
     }
 
@@ -128,6 +167,21 @@ impl AttitudeLawParams {
             kp_nm_per_rad: [12000.0, 12000.0, 1000.0],
             kd_nms_per_rad: [450.0, 450.0, 165.0],
             max_torque_nm: [36.0; 3],
+            ..Self::thesis_reaction_wheels()
+        }
+    }
+
+    /// Our discrete design of 12.56 for the fast (200 Hz) attitude loop, on the gyro rate:
+    /// K_p = [30000, 30000, 1000], K_d = [1500, 1500, 300], |τ| ≤ 36 N·m (module doc).
+    #[must_use]
+    pub fn fast_loop_ideal_torque() -> Self {
+        Self {
+            actuator: AttitudeActuator::IdealTorque,
+            kp_nm_per_rad: [30000.0, 30000.0, 1000.0],
+            kd_nms_per_rad: [1500.0, 1500.0, 300.0],
+            max_torque_nm: [36.0; 3],
+            rate_input: AttitudeRateInput::Gyro,
+            fast_loop: true,
             ..Self::thesis_reaction_wheels()
         }
     }
@@ -284,6 +338,7 @@ mod tests {
             AttitudeLawParams::thesis_reaction_wheels(),
             AttitudeLawParams::thesis_ideal_torque(),
             AttitudeLawParams::discrete_ideal_torque(),
+            AttitudeLawParams::fast_loop_ideal_torque(),
         ] {
             assert!(p.validate().is_ok());
         }
@@ -354,6 +409,54 @@ mod tests {
         assert!(rb < 1.0, "{rb}");
         let (_, rb) = pole_radius(INERTIA, K_PEND, DT, 1.55 * 12000.0, 1.55 * 450.0);
         assert!(rb > 1.0, "{rb}");
+    }
+
+    #[test]
+    fn fast_loop_design_poles_at_200_hz() {
+        let p = AttitudeLawParams::fast_loop_ideal_torque();
+        let dt = 1.0 / f64::from(interfaces::rates::ATTITUDE_FAST_RATE_HZ);
+        assert!((dt - 0.005).abs() < 1e-12);
+        for axis in 0..3 {
+            let (kp, kd) = gains(&p, axis);
+            let kpend = if axis < 2 { K_PEND } else { 0.0 };
+            let (ra, rb) = pole_radius(INERTIA, kpend, dt, kp, kd);
+            assert!(ra < 0.99 && rb < 0.99, "axis {axis}: {ra} {rb}");
+            for inertia in [6.0, 27.5] {
+                let (ra, _) = pole_radius(inertia, kpend, dt, kp, kd);
+                assert!(ra < 1.0, "axis {axis}, I {inertia}: {ra}");
+            }
+        }
+        let (ra, rb) = pole_radius(INERTIA, K_PEND, dt, 30000.0, 1500.0);
+        assert!((ra - 0.892).abs() < 2e-3 && (rb - 0.978).abs() < 2e-3, "{ra} {rb}");
+    }
+
+    /// Peak |ω| of one axis after a torque step `d` at t = 0 (the law at `law_dt` on exact
+    /// samples, the plant on 20 substeps of it), over 1 s.
+    fn step_kick_peak_rate(p: &AttitudeLawParams, law_dt: f64, d: f64) -> f64 {
+        let (phi, gam) = zoh(INERTIA, K_PEND, law_dt / 20.0);
+        let mut x = Vector2::new(0.0, 0.0);
+        let mut peak = 0.0f64;
+        for _ in 0..(1.0 / law_dt).round() as usize {
+            let euler = [0.0, (f64::from(p.theta_desired_rad) + x[0]) as f32, 0.0];
+            let tau = payload_torque_command(p, euler, [0.0, x[1] as f32, 0.0]).torque_payload_body_nm[1];
+            for _ in 0..20 {
+                x = phi * x + gam * (f64::from(tau) + d);
+                peak = peak.max(x[1].abs());
+            }
+        }
+        peak
+    }
+
+    #[test]
+    fn a_gust_torque_step_kicks_the_rate_for_one_period() {
+        // 3 N·m at once: the rate grows d·T/I before the law can answer.
+        let tick = step_kick_peak_rate(&AttitudeLawParams::discrete_ideal_torque(), DT, 3.0);
+        let fast = step_kick_peak_rate(&AttitudeLawParams::fast_loop_ideal_torque(), 0.005, 3.0);
+        let first_period = |dt: f64| 3.0 * dt / INERTIA;
+        assert!(tick > first_period(DT) && tick < 1.6 * first_period(DT), "{tick}");
+        assert!(fast > first_period(0.005) && fast < 1.2 * first_period(0.005), "{fast}");
+        // 3.6 → 1.8 mrad/s for the first period; the tick design overshoots on top.
+        assert!(fast < 0.5 * tick, "{fast} vs {tick}");
     }
 
     /// Fly one axis of I·θ̈ = τ − k_p·θ + d at 200 Hz (the plant rate) with the law at

@@ -33,8 +33,9 @@ use interfaces::{
     ActuatorCommand, AtmosphereTelemetry, BusMessage, FswMode, FswTelemetry, Header, NavTelemetry, PayloadTorqueCommand,
 };
 
-/// Everything the fsw emits in one tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Everything the fsw emits in one tick. On an attitude sub-tick of the fast payload loop
+/// only `payload_torque` is new; the other fields repeat the last fsw tick's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FswOutputs {
     /// Command to the actuators, valid for the tick it was computed for.
     pub actuator: ActuatorCommand,
@@ -52,10 +53,21 @@ impl FswOutputs {
     /// The messages the fsw transmits for this tick, in bus order: the actuator command,
     /// the telemetry and the payload torque every tick; the navigation and atmosphere
     /// telemetry on the ticks due at `NAV_TELEMETRY_RATE_HZ` / `ATMOSPHERE_TELEMETRY_RATE_HZ`
-    /// (by the tick's time). Every runner (SIL, PIL firmware) sends exactly these.
+    /// (by the tick's time); on an attitude sub-tick (a time between fsw ticks) the payload
+    /// torque alone. Every runner (SIL, PIL firmware) sends exactly these.
     #[must_use]
     pub fn bus_messages(&self) -> [Option<BusMessage>; 5] {
-        use interfaces::rates::{is_due, ATMOSPHERE_TELEMETRY_RATE_HZ, NAV_TELEMETRY_RATE_HZ};
+        use interfaces::rates::{is_due, ATMOSPHERE_TELEMETRY_RATE_HZ, FSW_RATE_HZ, NAV_TELEMETRY_RATE_HZ};
+        let sub_tick_us = self.payload_torque.header.time_us;
+        if !is_due(sub_tick_us, FSW_RATE_HZ) {
+            return [
+                Some(BusMessage::PayloadTorque(self.payload_torque)),
+                None,
+                None,
+                None,
+                None,
+            ];
+        }
         let time_us = self.telemetry.header.time_us;
         [
             Some(BusMessage::Actuator(self.actuator)),
@@ -78,6 +90,8 @@ pub struct Fsw {
     shaper: control::CommandShaper,
     seq: u32,
     last_tick_time_us: Option<u64>,
+    /// The last fsw tick's outputs (repeated, not sent, on attitude sub-ticks).
+    last: FswOutputs,
 }
 
 impl Fsw {
@@ -97,6 +111,7 @@ impl Fsw {
             shaper: control::CommandShaper::new(),
             seq: 0,
             last_tick_time_us: None,
+            last: FswOutputs::default(),
         })
     }
 
@@ -108,6 +123,7 @@ impl Fsw {
         self.shaper = control::CommandShaper::new();
         self.seq = 0;
         self.last_tick_time_us = None;
+        self.last = FswOutputs::default();
     }
 
     /// The configuration in force.
@@ -121,6 +137,9 @@ impl Fsw {
     /// fix has been seen.
     pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
         let time_us = inputs.tick.header.time_us;
+        if !interfaces::rates::is_due(time_us, interfaces::rates::FSW_RATE_HZ) {
+            return self.attitude_sub_tick(inputs);
+        }
         self.nav.step(inputs, &self.config.nav, self.config.nav_fix_timeout_s);
         if self.mode == FswMode::Init && self.nav.has_fix() {
             self.mode = match self.config.guidance.mode {
@@ -185,13 +204,37 @@ impl Fsw {
         let atmosphere = self.atmosphere.step(inputs, header);
         let nav = self.nav_telemetry(header);
         let payload_torque = self.payload_torque(header);
-        FswOutputs {
+        self.last = FswOutputs {
             actuator,
             payload_torque,
             telemetry,
             nav,
             atmosphere,
+        };
+        self.last
+    }
+
+    /// An attitude sub-tick of the fast payload loop (a tick time between two fsw ticks):
+    /// the gyro sample goes through the low-pass and the attitude propagation, and the
+    /// attitude law answers with a new payload torque; nothing else runs. Without
+    /// `fast_loop` the law keeps the last fsw tick's torque (the samples are still taken).
+    fn attitude_sub_tick(&mut self, inputs: &FswInputs) -> FswOutputs {
+        let time_us = inputs.tick.header.time_us;
+        if let Some(g) = &inputs.gyro {
+            self.nav.push_payload_gyro(g, &self.config.nav);
         }
+        let header = Header { seq: self.seq, time_us };
+        self.seq = self.seq.wrapping_add(1);
+        let mut out = self.last;
+        out.payload_torque = if self.config.attitude.fast_loop {
+            self.payload_torque(header)
+        } else {
+            PayloadTorqueCommand {
+                header,
+                ..self.last.payload_torque
+            }
+        };
+        out
     }
 
     /// The payload attitude law on the payload attitude estimate and the low-pass-filtered,
@@ -206,6 +249,10 @@ impl Fsw {
                 saturated: false,
                 valid: false,
             };
+        };
+        let rate = match params.rate_input {
+            attitude::AttitudeRateInput::Filtered => rate,
+            attitude::AttitudeRateInput::Gyro => self.nav.payload_gyro_radps().unwrap_or(rate),
         };
         let bias = self.nav.gyro_bias_radps();
         let rate = [rate[0] - bias[0], rate[1] - bias[1], rate[2] - bias[2]];

@@ -17,6 +17,19 @@ pub const PLANT_SUBSTEPS_PER_TICK: u32 = 2;
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
 /// [Hz] Payload gyro sample rate.
 pub const GYRO_RATE_HZ: u32 = 100;
+/// [Hz] Rate of the fast payload attitude loop (`[fsw.attitude] fast_loop = true`): the
+/// plant samples the payload gyro and the fsw answers with a payload torque at this rate,
+/// on `ATTITUDE_SUBTICKS_PER_TICK − 1` attitude sub-ticks between two fsw ticks (each
+/// closed by its own `TickSync`, whose time is not a multiple of `FSW_DT_US`). It equals
+/// the plant's integration rate, so every plant step flies a fresh torque: at 100 Hz a
+/// gust kick grows the payload rate for a whole tick before the law can answer it.
+pub const ATTITUDE_FAST_RATE_HZ: u32 = PLANT_RATE_HZ;
+/// Attitude-loop periods per fsw tick in the fast loop (the first is the fsw tick itself).
+pub const ATTITUDE_SUBTICKS_PER_TICK: u32 = ATTITUDE_FAST_RATE_HZ / FSW_RATE_HZ;
+/// [µs] Period of the fast payload attitude loop.
+pub const ATTITUDE_FAST_DT_US: u64 = 1_000_000 / ATTITUDE_FAST_RATE_HZ as u64;
+/// Plant integration steps per attitude sub-tick in the fast loop.
+pub const PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK: u32 = PLANT_RATE_HZ / ATTITUDE_FAST_RATE_HZ;
 /// [Hz] Canopy and payload attitude/rate sample rate.
 pub const ATTITUDE_RATE_HZ: u32 = 100;
 /// [Hz] Navigation fix (position, ground velocity) rate.
@@ -64,6 +77,9 @@ pub const fn is_due(time_us: u64, rate_hz: u32) -> bool {
 
 const _: () = {
     assert!(PLANT_RATE_HZ.is_multiple_of(FSW_RATE_HZ));
+    assert!(ATTITUDE_FAST_RATE_HZ.is_multiple_of(FSW_RATE_HZ));
+    assert!(PLANT_RATE_HZ.is_multiple_of(ATTITUDE_FAST_RATE_HZ));
+    assert!(1_000_000 % ATTITUDE_FAST_RATE_HZ == 0);
     assert!(FSW_RATE_HZ.is_multiple_of(GYRO_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(ATTITUDE_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(NAV_FIX_RATE_HZ));

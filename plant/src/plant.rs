@@ -167,6 +167,11 @@ pub struct Truth {
     pub wheel_momentum_nms: [f64; 3],
     /// [rad/s] reaction-wheel speed relative to the payload, ω_w (12.36); zero without wheels.
     pub wheel_speed_radps: [f64; 3],
+    /// [deg/s] largest |payload body rate| per axis over the integration steps since the
+    /// previous truth record (peak hold, so a 10 Hz record still sees every step's rate);
+    /// zero in logs written before it existed.
+    #[serde(default)]
+    pub omega_payload_body_peak_dps: [f64; 3],
 }
 
 /// The truth model with its integrator.
@@ -188,6 +193,8 @@ pub struct Plant {
     /// [N·m] torque the attitude actuator applies to the payload from the current state
     /// over the next step (the demand after the actuator's limits).
     payload_control_torque_nm: Vector3<f64>,
+    /// [rad/s] per-axis peak |ω_B| since [`Plant::reset_truth_peaks`].
+    payload_rate_peak_radps: Vector3<f64>,
 }
 
 impl Plant {
@@ -244,6 +251,7 @@ impl Plant {
             line_geometry,
             payload_torque_demand_nm: Vector3::zeros(),
             payload_control_torque_nm: Vector3::zeros(),
+            payload_rate_peak_radps: Vector3::zeros(),
         };
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
@@ -517,6 +525,7 @@ impl Plant {
             self.last_diag = diag;
             self.last_wind_ned_mps = self.wind_at(self.time_s, &x_td).0;
             self.payload_control_torque_nm = self.realised_payload_torque(&x_td);
+            self.hold_peaks();
             return Ok(true);
         }
         self.state = x1;
@@ -526,7 +535,19 @@ impl Plant {
         self.last_wind_ned_mps = self.wind_at(t1, &x1).0;
         // The actuator limits are evaluated once per step, from the state at its start.
         self.payload_control_torque_nm = self.realised_payload_torque(&x1);
+        self.hold_peaks();
         Ok(false)
+    }
+
+    fn hold_peaks(&mut self) {
+        let w = self.state.omega_payload_body_radps.abs();
+        self.payload_rate_peak_radps = self.payload_rate_peak_radps.sup(&w);
+    }
+
+    /// Start the peak hold of the truth record (`omega_payload_body_peak_dps`) anew from
+    /// the current state: the runner calls it after it records a truth sample.
+    pub fn reset_truth_peaks(&mut self) {
+        self.payload_rate_peak_radps = self.state.omega_payload_body_radps.abs();
     }
 
     /// The fraction of the step at which h = 0: a cubic Hermite guess from both ends'
@@ -596,6 +617,7 @@ impl Plant {
             payload_control_torque_nm: self.payload_control_torque_nm.into(),
             wheel_momentum_nms: self.wheel_momentum_nms(),
             wheel_speed_radps: self.wheel_speed_radps(),
+            omega_payload_body_peak_dps: deg(&self.payload_rate_peak_radps),
         }
     }
 }

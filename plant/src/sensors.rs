@@ -101,6 +101,8 @@ pub struct Sensors {
     nav_rng: ChaCha8Rng,
     air_rng: ChaCha8Rng,
     seq: Seq,
+    /// [s] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
+    gyro_period_s: f64,
 }
 
 impl Sensors {
@@ -114,7 +116,34 @@ impl Sensors {
             nav_rng: rng_for(seed, RngStream::NavFix),
             air_rng: rng_for(seed, RngStream::AirData),
             seq: Seq::default(),
+            gyro_period_s: 1.0 / f64::from(GYRO_RATE_HZ),
         }
+    }
+
+    /// Sample the payload gyro at `rate_hz` instead of `GYRO_RATE_HZ`: the fast attitude
+    /// loop, where the runner also calls [`Sensors::sample_gyro`] on each attitude sub-tick.
+    pub fn set_gyro_rate_hz(&mut self, rate_hz: u32) {
+        self.gyro_period_s = 1.0 / f64::from(rate_hz.max(1));
+    }
+
+    /// Append to `out` one payload gyro sample at `time_us` from the plant's current state
+    /// (eq. 12.23–12.24 over the gyro period).
+    pub fn sample_gyro(&mut self, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
+        let omega = plant.state().omega_payload_body_radps;
+        let m = if self.params.perfect_sensors {
+            omega
+        } else {
+            self.gyro.measure(&self.params, omega, self.gyro_period_s)
+        };
+        out.push(BusMessage::Gyro(GyroSample {
+            header: Header {
+                seq: self.seq.gyro,
+                time_us,
+            },
+            omega_payload_body_radps: to_f32(m),
+            valid: true,
+        }));
+        self.seq.gyro = self.seq.gyro.wrapping_add(1);
     }
 
     /// Append to `out` the samples due at fsw tick `tick` (time `time_us`), taken from the
@@ -122,28 +151,13 @@ impl Sensors {
     /// in ticks (see `interfaces::rates`).
     pub fn sample(&mut self, tick: u64, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
         let due = |rate: u32| tick.is_multiple_of(u64::from(ticks_per_sample(rate)));
+        if due(GYRO_RATE_HZ) {
+            self.sample_gyro(time_us, plant, out);
+        }
         let s = plant.state();
         let d = plant.diagnostics();
         let p = &self.params;
         let perfect = p.perfect_sensors;
-
-        if due(GYRO_RATE_HZ) {
-            let omega = s.omega_payload_body_radps;
-            let m = if perfect {
-                omega
-            } else {
-                self.gyro.measure(p, omega, 1.0 / f64::from(GYRO_RATE_HZ))
-            };
-            out.push(BusMessage::Gyro(GyroSample {
-                header: Header {
-                    seq: self.seq.gyro,
-                    time_us,
-                },
-                omega_payload_body_radps: to_f32(m),
-                valid: true,
-            }));
-            self.seq.gyro = self.seq.gyro.wrapping_add(1);
-        }
 
         if due(ATTITUDE_RATE_HZ) {
             let (sa, sr) = if perfect {

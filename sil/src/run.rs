@@ -21,7 +21,10 @@ use std::time::Instant;
 
 use crossbeam_channel::{bounded, Receiver, Sender};
 use fsw::{Fsw, InputAssembler};
-use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK, TRUTH_LOG_RATE_HZ};
+use interfaces::rates::{
+    ATTITUDE_FAST_DT_US, ATTITUDE_FAST_RATE_HZ, ATTITUDE_SUBTICKS_PER_TICK, FSW_DT_US, FSW_RATE_HZ,
+    PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK, PLANT_SUBSTEPS_PER_TICK, TRUTH_LOG_RATE_HZ,
+};
 use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
 use interfaces::{BusMessage, Header, TickSync};
 use plant::{Plant, Sensors, Truth};
@@ -95,6 +98,12 @@ pub enum RunError {
         /// [s] time of the tick.
         time_s: f64,
     },
+    /// The fsw sent an actuator command on an attitude sub-tick (only the payload torque
+    /// belongs there).
+    UnexpectedCommand {
+        /// [s] time of the sub-tick.
+        time_s: f64,
+    },
     /// A thread stopped unexpectedly.
     Thread(&'static str),
     /// The processor-in-the-loop link failed (QEMU or the firmware).
@@ -110,6 +119,10 @@ impl core::fmt::Display for RunError {
             RunError::Encode(e) => write!(f, "encoding a frame: {e}"),
             RunError::BadFrame { time_s, error } => write!(f, "bad frame from the fsw at t = {time_s:.3} s: {error}"),
             RunError::MissingCommand { time_s } => write!(f, "the fsw sent no actuator command at t = {time_s:.3} s"),
+            RunError::UnexpectedCommand { time_s } => write!(
+                f,
+                "the fsw sent an actuator command on the attitude sub-tick at t = {time_s:.4} s (only a payload torque belongs there)"
+            ),
             RunError::Thread(which) => write!(f, "the {which} thread stopped unexpectedly"),
             RunError::Pil(e) => write!(f, "{e}"),
         }
@@ -259,33 +272,80 @@ fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
 /// two cores, with or without the recorder thread).
 const POLL_TRIES: u32 = 2_000;
 
-/// The plant's messages of fsw tick `tick`, in bus order: the sensor samples due at t_k,
-/// then the tick boundary.
-pub(crate) fn plant_tick_messages(sensors: &mut Sensors, plant: &Plant, tick: u64, msgs: &mut Vec<BusMessage>) {
-    let time_us = tick * FSW_DT_US;
-    msgs.clear();
-    sensors.sample(tick, time_us, plant, msgs);
-    msgs.push(BusMessage::Tick(TickSync {
-        header: Header {
-            seq: tick as u32,
-            time_us,
-        },
-        tick,
-    }));
+/// How one fsw tick is flown: one exchange per tick, or, with the fast payload attitude
+/// loop (`[fsw.attitude] fast_loop`), `ATTITUDE_SUBTICKS_PER_TICK` exchanges — the tick
+/// itself, then attitude sub-ticks that carry a payload gyro sample and a `TickSync` to
+/// the fsw and a payload torque back — with the plant integrating between them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct TickSchedule {
+    /// Exchanges per fsw tick (1: no sub-ticks).
+    pub(crate) exchanges_per_tick: u32,
+    /// Plant integration steps after each exchange.
+    pub(crate) plant_steps_per_exchange: u32,
 }
 
-/// Integrate the plant over one fsw tick (`PLANT_SUBSTEPS_PER_TICK` fixed steps); `true`
-/// once it has touched down.
-pub(crate) fn advance_one_tick(plant: &mut Plant) -> Result<bool, RunError> {
-    if plant.touchdown().is_some() {
-        return Ok(true);
-    }
-    for _ in 0..PLANT_SUBSTEPS_PER_TICK {
-        if plant.step()? {
-            return Ok(true);
+impl TickSchedule {
+    /// The schedule the fsw configuration asks for.
+    pub(crate) fn for_fsw(config: &fsw::FswConfig) -> Self {
+        if config.attitude.fast_loop {
+            Self {
+                exchanges_per_tick: ATTITUDE_SUBTICKS_PER_TICK,
+                plant_steps_per_exchange: PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK,
+            }
+        } else {
+            Self {
+                exchanges_per_tick: 1,
+                plant_steps_per_exchange: PLANT_SUBSTEPS_PER_TICK,
+            }
         }
     }
-    Ok(false)
+
+    /// Sensor set-up for this schedule (the gyro's sample period).
+    pub(crate) fn configure(&self, sensors: &mut Sensors) {
+        if self.exchanges_per_tick > 1 {
+            sensors.set_gyro_rate_hz(ATTITUDE_FAST_RATE_HZ);
+        }
+    }
+
+    /// The plant's messages of exchange `sub` of fsw tick `tick`, in bus order. `sub` 0:
+    /// the sensor samples due at t_k, then the tick boundary; an attitude sub-tick: the
+    /// payload gyro sample, then its boundary.
+    pub(crate) fn plant_messages(
+        &self,
+        sensors: &mut Sensors,
+        plant: &Plant,
+        tick: u64,
+        sub: u32,
+        msgs: &mut Vec<BusMessage>,
+    ) {
+        let time_us = tick * FSW_DT_US + u64::from(sub) * ATTITUDE_FAST_DT_US;
+        msgs.clear();
+        if sub == 0 {
+            sensors.sample(tick, time_us, plant, msgs);
+        } else {
+            sensors.sample_gyro(time_us, plant, msgs);
+        }
+        msgs.push(BusMessage::Tick(TickSync {
+            header: Header {
+                seq: (tick * u64::from(self.exchanges_per_tick) + u64::from(sub)) as u32,
+                time_us,
+            },
+            tick,
+        }));
+    }
+
+    /// Integrate the plant to the next exchange; `true` once it has touched down.
+    pub(crate) fn advance(&self, plant: &mut Plant) -> Result<bool, RunError> {
+        if plant.touchdown().is_some() {
+            return Ok(true);
+        }
+        for _ in 0..self.plant_steps_per_exchange {
+            if plant.step()? {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
 }
 
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
@@ -301,7 +361,9 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let sc = &scenario.scenario;
     let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
     let plant = Plant::new(&sc.plant, &sc.initial, options.seed, plant_dt)?;
-    let sensors = Sensors::new(&sc.plant.sensors, options.seed);
+    let schedule = TickSchedule::for_fsw(&sc.fsw);
+    let mut sensors = Sensors::new(&sc.plant.sensors, options.seed);
+    schedule.configure(&mut sensors);
     let fsw_config = sc.fsw.clone();
     let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
     // The firmware first: a missing QEMU or firmware fails before any file is written.
@@ -353,7 +415,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         bar: bar.clone(),
     };
 
-    let mut plant_side = PlantSide::new(plant, sensors, max_ticks, stop_at_touchdown, recorder);
+    let mut plant_side = PlantSide::new(plant, sensors, schedule, max_ticks, stop_at_touchdown, recorder);
     plant_side.stop = options.stop.clone();
     let fsw_side = endpoint;
     let (plant_result, fsw_result) = if options.single_thread {
@@ -461,7 +523,10 @@ struct PlantSide {
     recorder: Recorder,
     fold: FlightFold,
     msgs: Vec<BusMessage>,
+    schedule: TickSchedule,
     tick: u64,
+    /// Exchange within the tick (0: the fsw tick, then attitude sub-ticks).
+    sub: u32,
     truth: Truth,
     /// Stop request (Ctrl-C), checked once per tick.
     stop: Option<Arc<AtomicBool>>,
@@ -469,7 +534,14 @@ struct PlantSide {
 }
 
 impl PlantSide {
-    fn new(plant: Plant, sensors: Sensors, max_ticks: u64, stop_at_touchdown: bool, recorder: Recorder) -> Self {
+    fn new(
+        plant: Plant,
+        sensors: Sensors,
+        schedule: TickSchedule,
+        max_ticks: u64,
+        stop_at_touchdown: bool,
+        recorder: Recorder,
+    ) -> Self {
         let fold = FlightFold::new(plant.model().params());
         let truth = plant.truth();
         Self {
@@ -480,17 +552,22 @@ impl PlantSide {
             recorder,
             fold,
             msgs: Vec::with_capacity(8),
+            schedule,
             tick: 0,
+            sub: 0,
             truth,
             stop: None,
             interrupted: false,
         }
     }
 
-    /// Step 1 of a tick: the sensors due at t_k and the tick boundary, as frames.
+    /// Step 1 of an exchange: the sensors due at its time and its boundary, as frames.
     fn outgoing(&mut self) -> Result<Vec<u8>, RunError> {
-        self.truth = self.plant.truth();
-        plant_tick_messages(&mut self.sensors, &self.plant, self.tick, &mut self.msgs);
+        if self.sub == 0 {
+            self.truth = self.plant.truth();
+        }
+        self.schedule
+            .plant_messages(&mut self.sensors, &self.plant, self.tick, self.sub, &mut self.msgs);
         let mut bytes = Vec::with_capacity(self.msgs.len() * MAX_FRAME_LEN);
         for m in &self.msgs {
             encode_into(m, &mut bytes).map_err(RunError::Encode)?;
@@ -500,10 +577,10 @@ impl PlantSide {
         Ok(bytes)
     }
 
-    /// Steps 2–3 of a tick: take the fsw's reply, hold its command, integrate to
-    /// t_{k+1}. Returns true when the flight is over.
+    /// Steps 2–3 of an exchange: take the fsw's reply, hold its commands, integrate to the
+    /// next exchange (t_{k+1} without sub-ticks). Returns true when the flight is over.
     fn incoming(&mut self, reply: &[u8]) -> Result<bool, RunError> {
-        let time_us = self.tick * FSW_DT_US;
+        let time_us = self.tick * FSW_DT_US + u64::from(self.sub) * ATTITUDE_FAST_DT_US;
         let time_s = time_us as f64 * 1e-6;
         let mut command = None;
         let mut torque = None;
@@ -517,19 +594,29 @@ impl PlantSide {
             self.recorder.bus(&msg);
             self.fold.bus(&msg);
         }
-        let command = command.ok_or(RunError::MissingCommand { time_s })?;
-        self.plant.apply_command(&command);
+        if self.sub == 0 {
+            let command = command.ok_or(RunError::MissingCommand { time_s })?;
+            self.plant.apply_command(&command);
+        } else if command.is_some() {
+            return Err(RunError::UnexpectedCommand { time_s });
+        }
         if let Some(c) = torque {
             self.plant
                 .apply_payload_torque_command(c.torque_payload_body_nm.map(f64::from), c.valid);
         }
-        if interfaces::rates::is_due(time_us, TRUTH_LOG_RATE_HZ) {
+        if self.sub == 0 && interfaces::rates::is_due(time_us, TRUTH_LOG_RATE_HZ) {
             self.recorder.truth(time_us, &self.truth);
             self.fold.truth(&self.truth);
             self.recorder.progress(&self.truth);
+            self.plant.reset_truth_peaks();
         }
 
-        let landed = advance_one_tick(&mut self.plant)?;
+        let landed = self.schedule.advance(&mut self.plant)?;
+        self.sub += 1;
+        if self.sub < self.schedule.exchanges_per_tick {
+            return Ok(landed && self.stop_at_touchdown);
+        }
+        self.sub = 0;
         self.tick += 1;
         if self.tick.is_multiple_of(RECORD_BATCH_TICKS) && self.recorder.flush().is_err() {
             // The recorder stopped on an error: stop flying; the error comes from its join.

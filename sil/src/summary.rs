@@ -276,8 +276,14 @@ impl Accumulator {
         if truth.time_s >= ATTITUDE_SETTLE_S {
             self.camera_alpha_max_mrad[0] = self.camera_alpha_max_mrad[0].max(truth.camera_alpha_x_rad.abs() * 1e3);
             self.camera_alpha_max_mrad[1] = self.camera_alpha_max_mrad[1].max(truth.camera_alpha_y_rad.abs() * 1e3);
-            let w = truth.omega_payload_body_dps;
-            let rate = w[0].abs().max(w[1].abs()).max(w[2].abs()).to_radians() * 1e3;
+            // The sample and the plant's peak hold since the previous record (every step).
+            let (w, p) = (truth.omega_payload_body_dps, truth.omega_payload_body_peak_dps);
+            let rate = w
+                .iter()
+                .chain(p.iter())
+                .fold(0.0_f64, |m, v| m.max(v.abs()))
+                .to_radians()
+                * 1e3;
             self.payload_rate_max_mradps = self.payload_rate_max_mradps.max(rate);
             let t = truth.payload_control_torque_nm;
             let torque = t[0].abs().max(t[1].abs()).max(t[2].abs());

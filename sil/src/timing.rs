@@ -11,7 +11,7 @@ use fsw::{Fsw, InputAssembler};
 use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK};
 use plant::{Plant, Sensors};
 
-use crate::run::{advance_one_tick, plant_tick_messages, RunError};
+use crate::run::{RunError, TickSchedule};
 use crate::scenario::LoadedScenario;
 
 /// Step-time statistics of one flight.
@@ -39,29 +39,35 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
     let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
     let mut plant = Plant::new(&sc.plant, &sc.initial, seed, plant_dt)?;
     let mut sensors = Sensors::new(&sc.plant.sensors, seed);
+    let schedule = TickSchedule::for_fsw(&sc.fsw);
+    schedule.configure(&mut sensors);
     let mut fsw = Fsw::new(&sc.fsw).map_err(RunError::FswConfig)?;
     let mut assembler = InputAssembler::new();
     let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;
     let mut times_ns: Vec<u64> = Vec::with_capacity(max_ticks.min(2_000_000) as usize);
     let mut msgs = Vec::with_capacity(8);
-    for tick in 0..max_ticks {
-        plant_tick_messages(&mut sensors, &plant, tick, &mut msgs);
-        let mut out = None;
-        for m in &msgs {
-            if let Some(inputs) = assembler.push(m) {
-                let t0 = Instant::now();
-                let o = fsw.step(&inputs);
-                times_ns.push(t0.elapsed().as_nanos() as u64);
-                out = Some(o);
+    'flight: for tick in 0..max_ticks {
+        for sub in 0..schedule.exchanges_per_tick {
+            schedule.plant_messages(&mut sensors, &plant, tick, sub, &mut msgs);
+            let mut out = None;
+            for m in &msgs {
+                if let Some(inputs) = assembler.push(m) {
+                    let t0 = Instant::now();
+                    let o = fsw.step(&inputs);
+                    times_ns.push(t0.elapsed().as_nanos() as u64);
+                    out = Some(o);
+                }
             }
-        }
-        if let Some(o) = out {
-            plant.apply_command(&o.actuator);
-            let c = o.payload_torque;
-            plant.apply_payload_torque_command(c.torque_payload_body_nm.map(f64::from), c.valid);
-        }
-        if advance_one_tick(&mut plant)? && sc.stop.stop_at_touchdown {
-            break;
+            if let Some(o) = out {
+                if sub == 0 {
+                    plant.apply_command(&o.actuator);
+                }
+                let c = o.payload_torque;
+                plant.apply_payload_torque_command(c.torque_payload_body_nm.map(f64::from), c.valid);
+            }
+            if schedule.advance(&mut plant)? && sc.stop.stop_at_touchdown {
+                break 'flight;
+            }
         }
     }
     let n = times_ns.len().max(1);

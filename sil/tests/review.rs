@@ -87,6 +87,53 @@ fn every_builtin_scenario_replays_bit_for_bit() {
 }
 
 #[test]
+fn the_fast_attitude_loop_trades_a_gyro_sample_for_a_torque_at_200_hz() {
+    use interfaces::rates::{ATTITUDE_FAST_DT_US, FSW_DT_US};
+    let dir = tempfile::tempdir().unwrap();
+    let sc = shortened("gust_attitude", 5.0);
+    assert!(sc.scenario.fsw.attitude.fast_loop);
+    let inline = dir.path().join("inline.mcap");
+    let out = fly(&sc, 2, &inline);
+    let (msgs, damage) = messages(&inline);
+    assert!(damage.is_none());
+    let times = |topic: &str| -> Vec<u64> { msgs.iter().filter(|m| m.0 == topic).map(|m| m.1 / 1000).collect() };
+    // 500 fsw ticks: gyro, tick boundary and torque on every 5 ms, the rest every 10 ms.
+    let every = |step_us: u64, n: u64| (0..n).map(|k| k * step_us).collect::<Vec<_>>();
+    assert_eq!(times("/plant/gyro"), every(ATTITUDE_FAST_DT_US, 1000));
+    assert_eq!(times("/plant/tick"), every(ATTITUDE_FAST_DT_US, 1000));
+    assert_eq!(times("/fsw/payload_torque"), every(ATTITUDE_FAST_DT_US, 1000));
+    assert_eq!(times("/fsw/actuator"), every(FSW_DT_US, 500));
+    assert_eq!(times("/plant/attitude"), every(FSW_DT_US, 500));
+    assert_eq!(
+        out.summary.frames_from_fsw,
+        msgs.iter().filter(|m| m.0.starts_with("/fsw/")).count() as u64
+    );
+    // Two threads joined by channels give the same bytes as one thread.
+    let threaded = dir.path().join("threaded.mcap");
+    run(
+        &sc,
+        &RunOptions {
+            seed: 2,
+            out: Some(threaded.clone()),
+            progress: false,
+            single_thread: false,
+            pil: None,
+            stop: None,
+        },
+    )
+    .expect("run");
+    assert_eq!(std::fs::read(&inline).unwrap(), std::fs::read(&threaded).unwrap());
+    // A scenario without it has no sub-ticks.
+    let plain = dir.path().join("plain.mcap");
+    fly(&shortened("gust_uncontrolled", 1.0), 2, &plain);
+    let (msgs, _) = messages(&plain);
+    assert!(msgs
+        .iter()
+        .filter(|m| m.0.starts_with("/plant/") || m.0.starts_with("/fsw/"))
+        .all(|m| (m.1 / 1000) % FSW_DT_US == 0));
+}
+
+#[test]
 fn a_whole_descent_with_sensor_noise_logs_under_150_mb() {
     // The largest log of the built-in scenarios: Table 13.1 sensor noise, gusts and the
     // navigation filter (noisy f32 samples compress least), every reviewer channel.

@@ -37,7 +37,8 @@ pub mod position;
 
 pub use params::{NavMode, NavParams};
 
-use nalgebra::{Matrix3, Matrix6};
+use interfaces::GyroSample;
+use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use crate::guidance::wrap_pi;
 use crate::model::ModelState;
@@ -120,6 +121,11 @@ pub struct Navigator {
     gyro_lpf: LowPass3,
     /// [rad] attitude-sample angle σ (pass-through σ).
     angle_sigma_rad: f32,
+    /// Pass-through payload [φ, θ, ψ] and its time: the last attitude sample, carried
+    /// forward by the gyro samples after it (the fast attitude loop's sub-ticks).
+    payload_euler_carried: Option<([f32; 3], u64)>,
+    /// [rad/s] the last payload gyro sample as measured.
+    payload_gyro_last: Option<[f32; 3]>,
 }
 
 /// Transition alias: the former pass-through state is now the navigator
@@ -195,6 +201,8 @@ impl Navigator {
             air: LowPass3::new(),
             gyro_lpf: LowPass3::new(),
             angle_sigma_rad: att_tuning.angle_sigma_rad,
+            payload_euler_carried: None,
+            payload_gyro_last: None,
         }
     }
 
@@ -232,13 +240,10 @@ impl Navigator {
         // Gyro: the eq. 12.25 low-pass in both modes, then the payload propagation (before
         // the attitude update of the same time).
         if let Some(g) = &inputs.gyro {
-            let t = g.header.time_us;
-            let w = &g.omega_payload_body_radps;
-            let ok =
-                self.gyro_lpf.push(t, w, nav_params.gyro_cutoff_hz) && (!filter || self.payload.push_gyro(t, w, &tun));
-            if !ok {
-                self.reject();
-            }
+            self.push_payload_gyro(g, nav_params);
+        }
+        if let Some(att) = self.measured.attitude.filter(|_| inputs.attitude.is_some()) {
+            self.payload_euler_carried = Some((att.euler_payload_rad, att.header.time_us));
         }
         if !filter {
             return;
@@ -285,6 +290,36 @@ impl Navigator {
             }
         }
     }
+    /// Take one payload gyro sample: the eq. 12.25 low-pass in both modes; in filter mode
+    /// the payload attitude filter propagates on it, in pass-through the last measured
+    /// payload angles are carried forward by the Euler kinematics of its bias-compensated
+    /// rate. A tick's step calls it for the tick's sample; an attitude sub-tick of the fast
+    /// payload loop calls it alone.
+    pub fn push_payload_gyro(&mut self, g: &GyroSample, nav_params: &NavParams) {
+        let t = g.header.time_us;
+        let w = &g.omega_payload_body_radps;
+        let filter = self.mode == NavMode::Filter;
+        let ok = self.gyro_lpf.push(t, w, nav_params.gyro_cutoff_hz)
+            && (!filter || self.payload.push_gyro(t, w, &self.att_tuning));
+        if !ok {
+            self.reject();
+            return;
+        }
+        self.payload_gyro_last = Some(*w);
+        if let Some((e, t0)) = self.payload_euler_carried {
+            if t > t0 {
+                let b = self.gyro_bias_radps();
+                let omega = Vector3::new(w[0] - b[0], w[1] - b[1], w[2] - b[2]);
+                let dt = (t - t0) as f32 * 1e-6;
+                if let Some(m) = attitude::euler_rate_matrix(&e) {
+                    let d = m * omega;
+                    self.payload_euler_carried =
+                        Some((wrap_psi([e[0] + d.x * dt, e[1] + d.y * dt, e[2] + d.z * dt]), t));
+                }
+            }
+        }
+    }
+
     /// Mode of the last step.
     #[must_use]
     pub fn mode(&self) -> NavMode {
@@ -479,7 +514,7 @@ impl Navigator {
     #[must_use]
     pub fn payload_euler_rad(&self) -> Option<[f32; 3]> {
         match self.mode {
-            NavMode::PassThrough => self.measured.attitude.map(|a| a.euler_payload_rad),
+            NavMode::PassThrough => self.payload_euler_carried.map(|(e, _)| e),
             NavMode::Filter => self.payload.euler_rad().map(wrap_psi),
         }
     }
@@ -502,6 +537,13 @@ impl Navigator {
     #[must_use]
     pub fn payload_gyro_filtered_radps(&self) -> Option<[f32; 3]> {
         self.gyro_lpf.value()
+    }
+
+    /// [rad/s] the last payload gyro sample, unfiltered (raw gyro scale: includes
+    /// (1 + χ_g) and the bias); `None` before the first.
+    #[must_use]
+    pub fn payload_gyro_radps(&self) -> Option<[f32; 3]> {
+        self.payload_gyro_last
     }
 
     /// [rad/s] payload gyro-bias estimate, body axes (zero in pass-through / before the
