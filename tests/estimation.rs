@@ -25,6 +25,7 @@ fn campaign(sc: &sil::scenario::LoadedScenario, runs: u64, dir: &Path) -> serde_
             out: dir.to_path_buf(),
             progress: false,
             force: true,
+            record_logs: false,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));
@@ -72,34 +73,27 @@ fn wind_estimate_in_drift_and_gust_wind_matches_13_1_3() {
     }
 }
 
-#[test]
-fn wind_estimate_degrades_during_the_maneuver_and_recovers() {
-    let straight = fly(&builtin("wind_estimation_drift"), 3, None).series;
-    let turning = fly(&builtin("wind_estimation_maneuver"), 3, None).series;
+/// (real, predicted) error during the turn (600–1500 s) and after it (2000–3000 s, at the
+/// same altitude), each relative to the straight flight with the same seed and wind.
+fn maneuver_error_ratios(lever_arm_compensation: bool) -> ((f64, f64), (f64, f64)) {
+    let with = |name: &str| {
+        let mut sc = builtin(name);
+        sc.scenario.fsw.wind_estimation.lever_arm_compensation = lever_arm_compensation;
+        fly(&sc, 3, None).series
+    };
+    let straight = with("wind_estimation_drift");
+    let turning = with("wind_estimation_maneuver");
     // The same seed and wind: before 500 s both flights are the same.
     let before = (
         mean_over(&straight, Channel::WindErrorPredictedMps, 100.0, 490.0),
         mean_over(&turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
     );
     assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
-    // During the turn the real error rises: the air data are those of the canopy P, the
-    // fix that of the joint C, and in a turn P moves about C (|ω × r_CP| ≈ 0.3 rad/s ·
-    // 1.24 m). The predicted error 13.14 knows only Va and γa: the thesis' point mass
-    // speeds up in its 50° bank, so its prediction rises too; our 9-DOF canopy at full
-    // deflection keeps its airspeed and steepens its glide, so 13.14 drops slightly and
-    // underestimates the error during the turn (README).
-    let during_pred = mean_over(&turning, Channel::WindErrorPredictedMps, 600.0, 1500.0)
-        / mean_over(&straight, Channel::WindErrorPredictedMps, 600.0, 1500.0);
-    let during_real = mean_over(&turning, Channel::WindErrorMps, 600.0, 1500.0)
-        / mean_over(&straight, Channel::WindErrorMps, 600.0, 1500.0);
-    assert!(during_real > 1.1, "real error ratio in the turn {during_real}");
-    assert!(
-        (0.9..1.0).contains(&during_pred),
-        "predicted error ratio in the turn {during_pred}"
-    );
-    // After the turn both recover: compared at the same altitude (the turning flight is
-    // lower at any given time after the turn).
-    let ratio_at_same_altitude = |channel: Channel| {
+    let during =
+        |channel: Channel| mean_over(&turning, channel, 600.0, 1500.0) / mean_over(&straight, channel, 600.0, 1500.0);
+    // After the turn: compared at the same altitude (the turning flight is lower at any
+    // given time after the turn).
+    let after = |channel: Channel| {
         let (mut num, mut den) = (0.0, 0.0);
         for r in turning.rows.iter().filter(|r| r.time_s >= 2000.0 && r.time_s < 3000.0) {
             let h = r.get(Channel::AltitudeM);
@@ -117,15 +111,45 @@ fn wind_estimate_degrades_during_the_maneuver_and_recovers() {
         }
         num / den
     };
-    let after_pred = ratio_at_same_altitude(Channel::WindErrorPredictedMps);
-    let after_real = ratio_at_same_altitude(Channel::WindErrorMps);
+    (
+        (during(Channel::WindErrorMps), during(Channel::WindErrorPredictedMps)),
+        (after(Channel::WindErrorMps), after(Channel::WindErrorPredictedMps)),
+    )
+}
+
+#[test]
+fn wind_estimate_during_the_maneuver_and_after_it() {
+    // The thesis' point (13.22–13.24 with the fix's velocity of the joint C and the air
+    // data of the canopy P): during the turn the real error rises, because P moves about
+    // C (|ω × r_CP| ≈ 0.3 rad/s · 1.3 m), and recovers after it.
+    let ((real, pred), (real_after, pred_after)) = maneuver_error_ratios(false);
+    assert!(real > 1.1, "point mass: real error ratio in the turn {real}");
     assert!(
-        (after_pred - 1.0).abs() < 0.02,
-        "predicted error ratio after the turn {after_pred}"
+        (real_after - 1.0).abs() < 0.1,
+        "point mass: real error ratio after the turn {real_after}"
+    );
+    // The predicted error 13.14 knows only Va and γa: the thesis' point mass speeds up in
+    // its 50° bank, so its prediction rises too; our 9-DOF canopy at full deflection keeps
+    // its airspeed and steepens its glide, so 13.14 drops slightly during the turn.
+    assert!((0.9..1.0).contains(&pred), "predicted error ratio in the turn {pred}");
+    assert!(
+        (pred_after - 1.0).abs() < 0.02,
+        "predicted error ratio after the turn {pred_after}"
+    );
+    // With the lever arm compensated (the default) the turn no longer degrades the
+    // estimate: the real error stays within 10 % of the straight flight's, during and after.
+    let ((real, pred_c), (real_after, _)) = maneuver_error_ratios(true);
+    assert!(
+        (real - 1.0).abs() < 0.1,
+        "compensated: real error ratio in the turn {real}"
     );
     assert!(
-        (after_real - 1.0).abs() < 0.1,
-        "real error ratio after the turn {after_real}"
+        (real_after - 1.0).abs() < 0.1,
+        "compensated: after the turn {real_after}"
+    );
+    assert!(
+        (pred_c - pred).abs() < 1e-3,
+        "the prediction does not depend on it: {pred_c} {pred}"
     );
 }
 

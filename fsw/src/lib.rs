@@ -92,6 +92,8 @@ pub struct Fsw {
     last_tick_time_us: Option<u64>,
     /// The last fsw tick's outputs (repeated, not sent, on attitude sub-ticks).
     last: FswOutputs,
+    /// [m] r_CP of the on-board geometry, canopy body axes (eq. 9.1).
+    r_cp_canopy_body_m: nalgebra::Vector3<f32>,
 }
 
 impl Fsw {
@@ -112,6 +114,7 @@ impl Fsw {
             seq: 0,
             last_tick_time_us: None,
             last: FswOutputs::default(),
+            r_cp_canopy_body_m: model::OnboardModel::new(&config.vehicle).r_cp_m().into(),
         })
     }
 
@@ -201,7 +204,7 @@ impl Fsw {
             messages_rejected: inputs.counters.rejected,
             nav_fix_stale_ticks: self.nav.stale_ticks(),
         };
-        let atmosphere = self.atmosphere.step(inputs, header);
+        let atmosphere = self.atmosphere.step(inputs, header, self.air_point_velocity_ned_mps());
         let nav = self.nav_telemetry(header);
         let payload_torque = self.payload_torque(header);
         self.last = FswOutputs {
@@ -235,6 +238,17 @@ impl Fsw {
             }
         };
         out
+    }
+
+    /// [m/s] velocity of the canopy mass centre P (the air-data point) relative to the joint
+    /// C (the fix's point), NED: T_Pᵀ(ω_P × r_CP) from the navigation state's canopy attitude
+    /// and rates and the on-board geometry (eq. 9.1); `None` before the state is known.
+    fn air_point_velocity_ned_mps(&self) -> Option<[f32; 3]> {
+        let m = self.nav.model_state()?;
+        let omega = nalgebra::Vector3::from(m.omega_canopy_radps);
+        let v = model::rotation_g_to_body(&m.euler_canopy_rad).transpose() * omega.cross(&self.r_cp_canopy_body_m);
+        let v = [v.x, v.y, v.z];
+        v.iter().all(|x| x.is_finite()).then_some(v)
     }
 
     /// The payload attitude law on the payload attitude estimate and the low-pass-filtered,

@@ -263,6 +263,12 @@ pub struct OnboardModel {
 }
 
 impl OnboardModel {
+    /// [m] r_CP, joint C → canopy mass centre P, canopy body axes (eq. 9.1).
+    #[must_use]
+    pub fn r_cp_m(&self) -> [f32; 3] {
+        [self.r_cp.x, self.r_cp.y, self.r_cp.z]
+    }
+
     /// Build from validated parameters.
     #[must_use]
     pub fn new(p: &VehicleParams) -> Self {

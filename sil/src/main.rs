@@ -158,6 +158,9 @@ enum Command {
         /// Replace an output directory that holds another campaign.
         #[arg(long)]
         force: bool,
+        /// Also record each run's MCAP log to DIR/runs/run_KKKKK.mcap (`--first-run K --runs 1 --log` re-flies one run for `sil plot`/`replay`).
+        #[arg(long)]
+        log: bool,
         /// No progress bar and no per-run lines.
         #[arg(long)]
         quiet: bool,
@@ -343,6 +346,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             shard,
             out,
             force,
+            log,
             quiet,
         } => {
             use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
@@ -371,6 +375,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     out,
                     progress: !quiet,
                     force,
+                    record_logs: log,
                 },
             )?;
             finish_campaign(&report, quiet)

@@ -215,6 +215,12 @@ pub fn record_path(dir: &Path, index: u64) -> PathBuf {
     dir.join("runs").join(format!("run_{index:05}.json"))
 }
 
+/// Path of run `index`'s MCAP log (`--log`).
+#[must_use]
+pub fn log_path(dir: &Path, index: u64) -> PathBuf {
+    dir.join("runs").join(format!("run_{index:05}.mcap"))
+}
+
 /// Path of run `index`'s series.
 #[must_use]
 pub fn series_path(dir: &Path, index: u64) -> PathBuf {
@@ -313,6 +319,9 @@ pub struct CampaignOptions {
     pub progress: bool,
     /// Replace a directory that holds another campaign.
     pub force: bool,
+    /// Also record each run's MCAP log to `runs/run_KKKKK.mcap` (to review an outlier:
+    /// `--first-run K --runs 1 --log`).
+    pub record_logs: bool,
 }
 
 /// What a campaign (or a merge) did: per run (index, seed, error), in index order.
@@ -404,10 +413,12 @@ fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), Strin
     write_file(&dir.join("scenario.toml"), &campaign.scenario_source)
 }
 
-/// `run_KKKKK.json` or `run_KKKKK.series.csv` → (index, is the record).
+/// `run_KKKKK.json`, `run_KKKKK.series.csv` or `run_KKKKK.mcap` → (index, is the record).
 fn run_file_index(name: &str) -> Option<(u64, bool)> {
     let rest = name.strip_prefix("run_")?;
     let (digits, record) = if let Some(d) = rest.strip_suffix(".series.csv") {
+        (d, false)
+    } else if let Some(d) = rest.strip_suffix(".mcap") {
         (d, false)
     } else {
         (rest.strip_suffix(".json")?, true)
@@ -428,6 +439,7 @@ fn fly_one(
     base_seed: u64,
     index: u64,
     dir: &Path,
+    record_log: bool,
 ) -> Result<RunOutcome, String> {
     let seed = run_seed(base_seed, index);
     let (dispersed, scenario) = dispersion::disperse(loaded, resolved, seed);
@@ -436,7 +448,7 @@ fn fly_one(
             &sc,
             &RunOptions {
                 seed,
-                out: None,
+                out: record_log.then(|| log_path(dir, index)),
                 progress: false,
                 single_thread: true,
                 pil: None,
@@ -508,7 +520,7 @@ pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Resul
         indices
             .par_iter()
             .map(|&i| {
-                let r = fly_one(loaded, &resolved, options.base_seed, i, dir);
+                let r = fly_one(loaded, &resolved, options.base_seed, i, dir, options.record_logs);
                 if let Some(b) = &bar {
                     if matches!(&r, Ok((_, _, Some(_))) | Err(_)) {
                         failed.fetch_add(1, Ordering::Relaxed);

@@ -223,7 +223,10 @@ pub struct PilLink {
     stdin: Option<ChildStdin>,
     replies: Receiver<Vec<u8>>,
     stderr: Option<JoinHandle<String>>,
+    /// Exchanges done (fsw ticks and attitude sub-ticks).
     ticks: u64,
+    /// [s] time between two exchanges (the fsw tick, or the attitude sub-tick).
+    exchange_period_s: f64,
     identity: PilIdentity,
 }
 
@@ -400,6 +403,7 @@ impl PilLink {
             replies,
             stderr,
             ticks: 0,
+            exchange_period_s: FSW_DT_S / f64::from(crate::run::TickSchedule::for_fsw(config).exchanges_per_tick),
             identity,
         };
         link.send(&config_preamble(config, options.inject_panic_after_ticks))?;
@@ -413,7 +417,7 @@ impl PilLink {
     }
 
     fn time_s(&self) -> f64 {
-        self.ticks as f64 * FSW_DT_S
+        self.ticks as f64 * self.exchange_period_s
     }
 
     fn send(&mut self, bytes: &[u8]) -> Result<(), PilError> {

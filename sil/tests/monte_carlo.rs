@@ -234,6 +234,25 @@ fn shards_merge_byte_for_byte_and_run_k_alone_reproduces_its_record() {
         read(&all.join("runs/run_00003.series.csv"))
     );
     assert!(!k3.join("runs/run_00000.json").exists());
+
+    // With `--log` the same record, and the run's log, whose summary is the record's.
+    let k3_log = k3.with_file_name("k3-log");
+    ok(&mc(
+        &sc,
+        &k3_log,
+        &["--runs", "1", "--first-run", "3", "--seed", "42", "--log"],
+    ));
+    assert_eq!(
+        read(&k3_log.join("runs/run_00003.json")),
+        read(&all.join("runs/run_00003.json"))
+    );
+    let from_log = sil::review::summary_from_log(&k3_log.join("runs/run_00003.mcap")).unwrap();
+    assert!(from_log.damage.is_none());
+    assert_eq!(
+        summary_without_wall_time(&serde_json::to_value(&from_log.summary).unwrap()),
+        summary_without_wall_time(&json(&all.join("runs/run_00003.json"))["summary"])
+    );
+    assert!(!all.join("runs/run_00003.mcap").exists());
 }
 
 fn summary_without_wall_time(v: &serde_json::Value) -> serde_json::Value {

@@ -94,8 +94,15 @@ fn the_firmware_flies_blast_of_wind_frame_for_frame_as_the_sil() {
     .unwrap();
     let report = pil_out.pil_report.clone().unwrap();
     let ticks = (max_time_s * 100.0).min(pil_out.final_truth.time_s * 100.0 + 1.0) as u64;
+    // The firmware counts its steps: the fsw ticks and, in the fast attitude loop, the
+    // attitude sub-ticks.
+    let steps = if sc.scenario.fsw.attitude.fast_loop {
+        ticks * u64::from(interfaces::rates::ATTITUDE_SUBTICKS_PER_TICK)
+    } else {
+        ticks
+    };
     assert!(
-        report.contains(&format!("{ticks} ticks, 0 frames rejected")),
+        report.contains(&format!("{steps} ticks, 0 frames rejected")),
         "{report}"
     );
     // The same summary, number for number.

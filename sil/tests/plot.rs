@@ -290,6 +290,7 @@ fn campaign_wind_error_curves() {
             out: mc.clone(),
             progress: false,
             force: false,
+            record_logs: false,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));

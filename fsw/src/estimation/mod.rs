@@ -27,6 +27,7 @@ pub struct AtmosphereEstimator {
     predictor: WindPredictor,
     last_wind_time_us: Option<u64>,
     last_wind: WindEstimate,
+    lever_arm_compensation: bool,
 }
 
 impl AtmosphereEstimator {
@@ -43,6 +44,7 @@ impl AtmosphereEstimator {
             predictor: WindPredictor::new(prediction)?,
             last_wind_time_us: None,
             last_wind: WindEstimate::INVALID,
+            lever_arm_compensation: wind.lever_arm_compensation,
         })
     }
 
@@ -57,17 +59,31 @@ impl AtmosphereEstimator {
 
     /// One tick: take the tick's fix and air data when both arrived, start or advance the
     /// refit of the profile (an update time reached, a fit job running), and report (the
-    /// latest estimates are held between updates).
-    pub fn step(&mut self, inputs: &FswInputs, header: Header) -> AtmosphereTelemetry {
+    /// latest estimates are held between updates). `air_point_velocity_ned_mps` is the
+    /// velocity of the air-data point relative to the fix's point, T_Pᵀ(ω_P × r_CP), when
+    /// the canopy attitude is known; it is added to the fix's ground velocity when
+    /// `lever_arm_compensation` is on.
+    pub fn step(
+        &mut self,
+        inputs: &FswInputs,
+        header: Header,
+        air_point_velocity_ned_mps: Option<[f32; 3]>,
+    ) -> AtmosphereTelemetry {
         let now_us = inputs.tick.header.time_us;
         let time_s = (now_us as f64 * 1e-6) as f32;
         if let (Some(fix), Some(air)) = (&inputs.nav_fix, &inputs.air_data) {
             let dt_s = self
                 .last_wind_time_us
                 .map_or(0.0, |t| (now_us.saturating_sub(t) as f64 * 1e-6) as f32);
+            let mut ground_velocity_ned_mps = fix.velocity_ned_mps;
+            if let Some(d) = air_point_velocity_ned_mps.filter(|_| self.lever_arm_compensation) {
+                for (v, dv) in ground_velocity_ned_mps.iter_mut().zip(d) {
+                    *v += dv;
+                }
+            }
             let est = self.wind.update(
                 &WindMeasurement {
-                    ground_velocity_ned_mps: fix.velocity_ned_mps,
+                    ground_velocity_ned_mps,
                     airspeed_mps: air.airspeed_mps,
                     flight_path_angle_rad: air.flight_path_angle_rad,
                     heading_angle_rad: air.heading_angle_rad,

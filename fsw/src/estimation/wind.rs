@@ -34,11 +34,12 @@
 //!
 //! One point or two: the thesis treats the parafoil as a point (3 DOF). In the simulator the
 //! navigation fix gives the ground velocity of the joint C and the air data the airspeed, γa, χa
-//! of the canopy mass centre P. We combine them as if they were one point: the estimate is then
-//! off by v_C − v_P = ω × r_PC (|r_PC| ≈ line length R = 1.84 m). In steady glide ω ≈ 0; in a
-//! steady turn ω is about the vertical and r_PC nearly vertical, so the product stays small; the
-//! pendulum oscillations of roll and pitch give a zero-mean periodic error that the 0.1 Hz filter
-//! attenuates. A caller that knows ω and r_PC can pass the ground velocity of P instead.
+//! of the canopy mass centre P, which moves relative to C by T_Pᵀ(ω_P × r_CP) (|r_CP| ≈ 1.3 m).
+//! In a steady glide that is ≈ 0, but the canopy pitches at up to 130 °/s in the release
+//! transient and swings in gusts: taken as one point, the raw wind is then off by up to 3 m/s.
+//! With `lever_arm_compensation` (default) the caller passes the ground velocity of P,
+//! v_C + T_Pᵀ(ω_P × r_CP), from the canopy attitude and rates and the on-board geometry
+//! ([`crate::Fsw`] does); off, 13.22–13.24 take v_C as printed (the thesis' point).
 
 use serde::{Deserialize, Serialize};
 
@@ -57,6 +58,9 @@ pub struct WindEstimatorParams {
     /// [m/s] 1-σ error of each ground-velocity component σx = σy = σz (Table 13.1). Thesis 0.1,
     /// range [0, 100].
     pub ground_velocity_sigma_mps: f32,
+    /// Use the ground velocity of the air-data point P, not of the fix's point C (module doc).
+    /// Default true; false is the thesis' point-mass reading.
+    pub lever_arm_compensation: bool,
 }
 
 impl Default for WindEstimatorParams {
@@ -66,6 +70,7 @@ impl Default for WindEstimatorParams {
             airspeed_sigma_mps: 0.2,
             air_angle_sigma_rad: core::f32::consts::PI / 180.0,
             ground_velocity_sigma_mps: 0.1,
+            lever_arm_compensation: true,
         }
     }
 }
