@@ -19,7 +19,7 @@ use crate::scenario::LoadedScenario;
 pub struct StepTiming {
     /// Scenario flown.
     pub scenario: String,
-    /// fsw ticks timed.
+    /// fsw steps timed (the fsw ticks and, in the fast attitude loop, the attitude sub-ticks).
     pub ticks: u64,
     /// [µs] median step time.
     pub median_us: f64,
@@ -29,7 +29,7 @@ pub struct StepTiming {
     pub worst_us: f64,
     /// [µs] mean step time.
     pub mean_us: f64,
-    /// Share of the tick period the median step takes.
+    /// Share of the step period (the tick, or the attitude sub-tick) the median step takes.
     pub median_load: f64,
 }
 
@@ -82,6 +82,6 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
         p99_us: pick(0.99),
         worst_us: pick(1.0),
         mean_us: mean * 1e-3,
-        median_load: median_us / (FSW_DT_US as f64),
+        median_load: median_us * f64::from(schedule.exchanges_per_tick) / (FSW_DT_US as f64),
     })
 }
