@@ -9,6 +9,10 @@
 //! 3. the plant thread decodes the command, holds it, and integrates
 //!    `PLANT_SUBSTEPS_PER_TICK` fixed steps to t_{k+1}.
 //!
+//! With the fast payload attitude loop (`TickSchedule`) the plant stops after each of
+//! its steps within the tick: at each attitude sub-tick it sends a payload gyro sample and
+//! a `TickSync`, and holds the payload torque that comes back.
+//!
 //! Each side blocks on the other, so the sequence of frames — and so the log — depends
 //! only on the scenario and the seed, never on thread timing. The fsw's compute time is
 //! taken as zero: the command for t_k acts from t_k.

@@ -290,6 +290,7 @@ impl Navigator {
             }
         }
     }
+
     /// Take one payload gyro sample: the eq. 12.25 low-pass in both modes; in filter mode
     /// the payload attitude filter propagates on it, in pass-through the last measured
     /// payload angles are carried forward by the Euler kinematics of its bias-compensated
