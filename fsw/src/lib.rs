@@ -204,7 +204,12 @@ impl Fsw {
             messages_rejected: inputs.counters.rejected,
             nav_fix_stale_ticks: self.nav.stale_ticks(),
         };
-        let atmosphere = self.atmosphere.step(inputs, header, self.air_point_velocity_ned_mps());
+        // The lever arm only where the wind is computed (a fix with air data, 10 Hz).
+        let wind_due = inputs.nav_fix.is_some() && inputs.air_data.is_some();
+        let lever_arm = (wind_due && self.config.wind_estimation.lever_arm_compensation)
+            .then(|| self.air_point_velocity_ned_mps())
+            .flatten();
+        let atmosphere = self.atmosphere.step(inputs, header, lever_arm);
         let nav = self.nav_telemetry(header);
         let payload_torque = self.payload_torque(header);
         self.last = FswOutputs {
