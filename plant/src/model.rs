@@ -186,34 +186,66 @@ pub fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 
+/// Sines and cosines of a set of Euler angles [φ, θ, ψ], computed once and shared by the
+/// rotation matrix and the Euler-angle rates of one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+}
+
+impl EulerTrig {
+    /// The sines and cosines of `euler` = [φ, θ, ψ] [rad].
+    #[must_use]
+    pub fn new(euler: &Vector3<f64>) -> Self {
+        let (sf, cf) = euler.x.sin_cos();
+        let (st, ct) = euler.y.sin_cos();
+        let (sp, cp) = euler.z.sin_cos();
+        Self { sf, cf, st, ct, sp, cp }
+    }
+
+    /// T(φ, θ, ψ), G → body (eq. 9.24); see [`rotation_g_to_body`].
+    #[must_use]
+    pub fn rotation_g_to_body(&self) -> Matrix3<f64> {
+        let Self { sf, cf, st, ct, sp, cp } = *self;
+        Matrix3::new(
+            cp * ct,
+            sp * ct,
+            -st,
+            cp * st * sf - sp * cf,
+            sp * st * sf + cp * cf,
+            ct * sf,
+            cp * st * cf + sp * sf,
+            sp * st * cf - cp * sf,
+            ct * cf,
+        )
+    }
+
+    /// Euler-angle rates from body rates `omega` [rad/s] (eq. 9.54 / 9.55); see [`euler_rates`].
+    #[must_use]
+    pub fn euler_rates(&self, omega: &Vector3<f64>) -> Vector3<f64> {
+        let Self { sf, cf, st, ct, .. } = *self;
+        let (p, q, r) = (omega.x, omega.y, omega.z);
+        let qr = q * sf + r * cf;
+        Vector3::new(p + qr * st / ct, q * cf - r * sf, qr / ct)
+    }
+}
+
 /// Rotation matrix T(φ, θ, ψ) from the geographical frame G to a body frame (eq. 9.24 /
 /// 2.3): 3-2-1 sequence, passive (maps G components to body components).
 #[must_use]
 pub fn rotation_g_to_body(euler: &Vector3<f64>) -> Matrix3<f64> {
-    let (sf, cf) = euler.x.sin_cos();
-    let (st, ct) = euler.y.sin_cos();
-    let (sp, cp) = euler.z.sin_cos();
-    Matrix3::new(
-        cp * ct,
-        sp * ct,
-        -st,
-        cp * st * sf - sp * cf,
-        sp * st * sf + cp * cf,
-        ct * sf,
-        cp * st * cf + sp * sf,
-        sp * st * cf - cp * sf,
-        ct * cf,
-    )
+    EulerTrig::new(euler).rotation_g_to_body()
 }
 
 /// Euler-angle rates from body rates (eq. 9.54 / 9.55).
 #[must_use]
 pub fn euler_rates(euler: &Vector3<f64>, omega: &Vector3<f64>) -> Vector3<f64> {
-    let (sf, cf) = euler.x.sin_cos();
-    let (st, ct) = euler.y.sin_cos();
-    let (p, q, r) = (omega.x, omega.y, omega.z);
-    let qr = q * sf + r * cf;
-    Vector3::new(p + qr * st / ct, q * cf - r * sf, qr / ct)
+    EulerTrig::new(euler).euler_rates(omega)
 }
 
 /// Solve A·x = b for a dense N×N system by Gaussian elimination with partial (row)
@@ -330,14 +362,21 @@ impl System948 {
     /// (checked by a test to 1e-10), a fraction of the work. `None` if singular.
     #[must_use]
     pub fn solve(&self) -> Option<[Vector3<f64>; 4]> {
+        self.solve_with(&PayloadBlock::new(self.m_b, &self.inertia_b, &self.s_rcb)?)
+    }
+
+    /// [`System948::solve`] with the payload's constant block (`m_B`, `I_B`, `S_rCB` are fixed
+    /// for a vehicle) computed once beforehand; the same arithmetic, so the same bits.
+    #[must_use]
+    pub fn solve_with(&self, payload: &PayloadBlock) -> Option<[Vector3<f64>; 4]> {
         let [b1, b2, b3, b4] = self.rhs;
-        let inv_ib = self.inertia_b.try_inverse()?;
+        let inv_ib = payload.inv_inertia_b;
         let inv_ip = self.inertia_p.try_inverse()?;
         let id = Matrix3::identity();
         // Row 3: ω̇_B = I_B⁻¹·(B3 + S_rCB·T_B·F).  Row 4: ω̇_P = I_P⁻¹·(B4 − S_rCP·T_P·F).
         // Row 1: m_B·T_B·V̇ = c1 − (1 − m_B·S_rCB·I_B⁻¹·S_rCB)·T_B·F.
         let c1 = b1 + self.m_b * (self.s_rcb * (inv_ib * b3));
-        let k_b = (id - self.m_b * (self.s_rcb * inv_ib * self.s_rcb)) * self.t_b;
+        let k_b = payload.lever_b * self.t_b;
         // Row 2: M·T_P·V̇ + (M·S_rCP·I_P⁻¹·S_rCP − 1)·T_P·F = c2.
         let c2 = b2 + self.mass_p * (self.s_rcp * (inv_ip * b4));
         let l_p = (self.mass_p * (self.s_rcp * inv_ip * self.s_rcp) - id) * self.t_p;
@@ -348,6 +387,25 @@ impl System948 {
         let dw_p = inv_ip * (b4 - self.s_rcp * (self.t_p * f_c));
         let out = [dw_b, dw_p, dv_c, f_c];
         out.iter().all(|v| v.iter().all(|x| x.is_finite())).then_some(out)
+    }
+}
+
+/// The payload rows of eq. 9.48 that do not change during a flight: I_B⁻¹ and
+/// 1 − m_B·S_rCB·I_B⁻¹·S_rCB (see [`System948::solve`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadBlock {
+    inv_inertia_b: Matrix3<f64>,
+    lever_b: Matrix3<f64>,
+}
+
+impl PayloadBlock {
+    /// From the payload mass `m_b` [kg], inertia `inertia_b` [kg·m²] and S(r_CB). `None` if
+    /// the inertia is singular.
+    #[must_use]
+    pub fn new(m_b: f64, inertia_b: &Matrix3<f64>, s_rcb: &Matrix3<f64>) -> Option<Self> {
+        let inv_inertia_b = inertia_b.try_inverse()?;
+        let lever_b = Matrix3::identity() - m_b * (s_rcb * inv_inertia_b * s_rcb);
+        Some(Self { inv_inertia_b, lever_b })
     }
 }
 
@@ -377,6 +435,23 @@ pub struct Model {
     apparent_mass_per_rho: Vector3<f64>,
     /// [m⁵] apparent inertias I_A, I_B, I_C per unit density (eq. 9.21–9.23).
     apparent_inertia_per_rho: Vector3<f64>,
+    /// The payload's constant block of 9.48 (`None`: singular payload inertia, which
+    /// validated parameters exclude; the evaluation then reports a singular system).
+    payload_block: Option<PayloadBlock>,
+}
+
+/// What one evaluation of the model computes: the state derivative, the diagnostics, and
+/// the two attitude matrices (G → canopy, G → payload), which the actuation reuses.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation {
+    /// The state derivative.
+    pub dx: SVector<f64, STATE_LEN>,
+    /// Diagnostics of the evaluation.
+    pub diagnostics: Diagnostics,
+    /// T_P (G → canopy).
+    pub t_p: Matrix3<f64>,
+    /// T_B (G → payload).
+    pub t_b: Matrix3<f64>,
 }
 
 impl Model {
@@ -435,12 +510,14 @@ impl Model {
             0.0555 * (1.0 + 8.0 * a2) * t * t * b.powi(3),
         );
 
+        let s_rcb = skew(&r_cb_m);
         Self {
             params: params.clone(),
             r_cp_m,
             r_cb_m,
             s_rcp: skew(&r_cp_m),
-            s_rcb: skew(&r_cb_m),
+            s_rcb,
+            payload_block: PayloadBlock::new(m_b, &payload_inertia, &s_rcb),
             x_pa_m,
             canopy_mass_kg: g.areal_density_kg_m2 * g.canopy_area_m2,
             enclosed_volume_m3: 0.09 * b * c * c,
@@ -484,6 +561,11 @@ impl Model {
 
     /// State derivative (eq. 9.48, 9.53–9.57) and diagnostics.
     pub fn derivatives(&self, x: &State, u: &EvalInputs) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), ModelError> {
+        self.evaluate(x, u).map(|e| (e.dx, e.diagnostics))
+    }
+
+    /// [`Model::derivatives`] together with the attitude matrices it used.
+    pub fn evaluate(&self, x: &State, u: &EvalInputs) -> Result<Evaluation, ModelError> {
         let p = &self.params;
         let geo = &p.geometry;
         let aero = &p.aero;
@@ -492,8 +574,10 @@ impl Model {
 
         let h = x.altitude_m();
         let rho = density_kg_m3(env, h);
-        let t_p = rotation_g_to_body(&x.euler_canopy_rad);
-        let t_b = rotation_g_to_body(&x.euler_payload_rad);
+        let trig_p = EulerTrig::new(&x.euler_canopy_rad);
+        let trig_b = EulerTrig::new(&x.euler_payload_rad);
+        let t_p = trig_p.rotation_g_to_body();
+        let t_b = trig_b.rotation_g_to_body();
         let w_p = x.omega_canopy_body_radps;
         let w_b = x.omega_payload_body_radps;
         let om_p = skew(&w_p);
@@ -594,7 +678,8 @@ impl Model {
             t_p,
             rhs: [b1, b2, b3, b4],
         };
-        let [dw_b, dw_p, dv_c, f_c] = system.solve().ok_or(ModelError::SingularSystem)?;
+        let payload_block = self.payload_block.as_ref().ok_or(ModelError::SingularSystem)?;
+        let [dw_b, dw_p, dv_c, f_c] = system.solve_with(payload_block).ok_or(ModelError::SingularSystem)?;
 
         // Kinematics, eq. 9.53–9.57 (reading 9).
         let r_pos = env.planet_radius_m + h;
@@ -604,10 +689,8 @@ impl Model {
         dx[3] = v.x / r_pos;
         dx[4] = v.y / (r_pos * x.latitude_rad.cos());
         dx.fixed_rows_mut::<3>(5).copy_from(&dv_c);
-        dx.fixed_rows_mut::<3>(8)
-            .copy_from(&euler_rates(&x.euler_canopy_rad, &w_p));
-        dx.fixed_rows_mut::<3>(11)
-            .copy_from(&euler_rates(&x.euler_payload_rad, &w_b));
+        dx.fixed_rows_mut::<3>(8).copy_from(&trig_p.euler_rates(&w_p));
+        dx.fixed_rows_mut::<3>(11).copy_from(&trig_b.euler_rates(&w_b));
         dx.fixed_rows_mut::<3>(14).copy_from(&dw_p);
         dx.fixed_rows_mut::<3>(17).copy_from(&dw_b);
         if p.attitude_actuator.kind == AttitudeActuatorKind::ReactionWheels {
@@ -628,7 +711,12 @@ impl Model {
             delta_a_effective_m: u.delta_a_m,
             ..Diagnostics::default()
         };
-        Ok((dx, diag))
+        Ok(Evaluation {
+            dx,
+            diagnostics: diag,
+            t_p,
+            t_b,
+        })
     }
 }
 

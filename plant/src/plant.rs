@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuators::{line_tension, LineGeometry, LEFT, RIGHT};
 use crate::attitude::AttitudeActuatorKind;
-use crate::model::{rotation_g_to_body, Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
+use crate::model::{Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
 use crate::params::{InitialState, ParamError, PlantParams};
 use crate::wind::{drift_wind_ned, GustProcess};
 
@@ -46,6 +46,25 @@ pub struct HeldInputs {
     pub delta_s_m: f64,
     /// [V] commanded supply voltage of the left and right motor (the driver saturates it).
     pub supply_voltage_v: [f64; 2],
+}
+
+/// Number of numbers an evaluation of the plant depends on: the state, the wind and its
+/// rate, the held δa, δs, supply voltages and payload torque.
+const EVAL_KEY_LEN: usize = STATE_LEN + 3 + 3 + 2 + 2 + 3;
+
+/// The derivative of the last evaluation at the end of a step, with everything it depended
+/// on. The next step's first RK4 stage evaluates the same function at the same state; when
+/// no input has changed in between (same bits), it takes this derivative instead of
+/// recomputing it: the same result, one evaluation fewer.
+#[derive(Debug, Clone, Copy)]
+struct StepEndEval {
+    key: [f64; EVAL_KEY_LEN],
+    dx: SVector<f64, STATE_LEN>,
+}
+
+/// True if both keys hold the same numbers bit for bit (so −0 ≠ +0, and a NaN never matches).
+fn same_bits(a: &[f64; EVAL_KEY_LEN], b: &[f64; EVAL_KEY_LEN]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() && !x.is_nan())
 }
 
 /// The interpolated instant at which the altitude of C reaches 0.
@@ -195,6 +214,8 @@ pub struct Plant {
     payload_control_torque_nm: Vector3<f64>,
     /// [rad/s] per-axis peak |ω_B| since [`Plant::reset_truth_peaks`].
     payload_rate_peak_radps: Vector3<f64>,
+    /// The evaluation at the end of the last step, for the next step's first stage.
+    step_end_eval: Option<StepEndEval>,
 }
 
 impl Plant {
@@ -252,6 +273,7 @@ impl Plant {
             payload_torque_demand_nm: Vector3::zeros(),
             payload_control_torque_nm: Vector3::zeros(),
             payload_rate_peak_radps: Vector3::zeros(),
+            step_end_eval: None,
         };
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
@@ -416,6 +438,39 @@ impl Plant {
 
     fn eval(&self, t: f64, x: &State) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), PlantError> {
         let (wind, wind_rate) = self.wind_at(t, x);
+        self.eval_in_wind(t, x, wind, wind_rate)
+    }
+
+    /// Everything [`Plant::eval_in_wind`] depends on besides the model: its cache key.
+    fn eval_key(&self, x: &State, wind: Vector3<f64>, wind_rate: Vector3<f64>) -> [f64; EVAL_KEY_LEN] {
+        let mut key = [0.0; EVAL_KEY_LEN];
+        key[..STATE_LEN].copy_from_slice(x.to_vector().as_slice());
+        let rest = [
+            wind.x,
+            wind.y,
+            wind.z,
+            wind_rate.x,
+            wind_rate.y,
+            wind_rate.z,
+            self.held.delta_a_m,
+            self.held.delta_s_m,
+            self.held.supply_voltage_v[LEFT],
+            self.held.supply_voltage_v[RIGHT],
+            self.payload_control_torque_nm.x,
+            self.payload_control_torque_nm.y,
+            self.payload_control_torque_nm.z,
+        ];
+        key[STATE_LEN..].copy_from_slice(&rest);
+        key
+    }
+
+    fn eval_in_wind(
+        &self,
+        t: f64,
+        x: &State,
+        wind: Vector3<f64>,
+        wind_rate: Vector3<f64>,
+    ) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), PlantError> {
         let p = self.model.params();
         let act = &p.actuators;
         let deflection = [
@@ -445,10 +500,11 @@ impl Plant {
                 payload_control_torque_body_nm: self.payload_control_torque_nm,
             }
         };
-        let (mut dx, mut diag) = self
+        let evaluation = self
             .model
-            .derivatives(x, &inputs)
+            .evaluate(x, &inputs)
             .map_err(|error| PlantError::Model { time_s: t, error })?;
+        let (mut dx, mut diag) = (evaluation.dx, evaluation.diagnostics);
         if advective {
             // The wind carries the position (eq. 3.10); latitude/longitude follow the ground velocity.
             let r_pos = p.environment.planet_radius_m + x.altitude_m();
@@ -461,8 +517,7 @@ impl Plant {
         }
         if !act.ideal_actuators {
             let q_s = 0.5 * diag.density_kg_m3 * diag.airspeed_canopy_mps.powi(2) * p.geometry.canopy_area_m2;
-            let t_p = rotation_g_to_body(&x.euler_canopy_rad);
-            let t_b = rotation_g_to_body(&x.euler_payload_rad);
+            let (t_p, t_b) = (evaluation.t_p, evaluation.t_b);
             for side in [LEFT, RIGHT] {
                 let (f, _) = line_tension(
                     &self.line_geometry,
@@ -489,7 +544,12 @@ impl Plant {
 
     fn rk4(&self, t: f64, x0: &State, h: f64) -> Result<State, PlantError> {
         let v0 = x0.to_vector();
-        let (k1, _) = self.eval(t, x0)?;
+        let (wind0, wind_rate0) = self.wind_at(t, x0);
+        let key0 = self.eval_key(x0, wind0, wind_rate0);
+        let k1 = match &self.step_end_eval {
+            Some(cached) if same_bits(&cached.key, &key0) => cached.dx,
+            _ => self.eval_in_wind(t, x0, wind0, wind_rate0)?.0,
+        };
         let (k2, _) = self.eval(t + 0.5 * h, &State::from_vector(&(v0 + k1 * (0.5 * h))))?;
         let (k3, _) = self.eval(t + 0.5 * h, &State::from_vector(&(v0 + k2 * (0.5 * h))))?;
         let (k4, _) = self.eval(t + h, &State::from_vector(&(v0 + k3 * h)))?;
@@ -530,9 +590,14 @@ impl Plant {
         }
         self.state = x1;
         self.time_s = t1;
-        let (_, diag) = self.eval(t1, &x1)?;
+        let (wind1, wind_rate1) = self.wind_at(t1, &x1);
+        let (dx1, diag) = self.eval_in_wind(t1, &x1, wind1, wind_rate1)?;
+        self.step_end_eval = Some(StepEndEval {
+            key: self.eval_key(&x1, wind1, wind_rate1),
+            dx: dx1,
+        });
         self.last_diag = diag;
-        self.last_wind_ned_mps = self.wind_at(t1, &x1).0;
+        self.last_wind_ned_mps = wind1;
         // The actuator limits are evaluated once per step, from the state at its start.
         self.payload_control_torque_nm = self.realised_payload_torque(&x1);
         self.hold_peaks();
@@ -619,5 +684,87 @@ impl Plant {
             wheel_speed_radps: self.wheel_speed_radps(),
             omega_payload_body_peak_dps: deg(&self.payload_rate_peak_radps),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::AttitudeActuatorKind;
+
+    /// Fly 3000 plant steps in gusts and drift wind with an ideal payload torque, each held
+    /// input (both voltages, δa, δs, each torque axis) changing on its own at random steps;
+    /// with `cached` false the step-end evaluation is forgotten before every step.
+    fn fly(ideal_actuators: bool, cached: bool) -> Plant {
+        let mut p = PlantParams::default();
+        p.gust_wind.enabled = true;
+        p.drift_wind.enabled = true;
+        p.actuators.ideal_actuators = ideal_actuators;
+        p.attitude_actuator.kind = AttitudeActuatorKind::IdealTorque;
+        let mut plant = Plant::new(&p, &InitialState::default(), 7, 0.005).unwrap();
+        let mut lcg: u64 = 12345;
+        let mut draw = || {
+            lcg = lcg.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (lcg >> 33) as f64 / f64::from(1u32 << 31)
+        };
+        let mut command = interfaces::ActuatorCommand {
+            valid: true,
+            ..Default::default()
+        };
+        let mut torque = [0.0; 3];
+        for _ in 0..3000 {
+            // Each input changes with probability 0.2 on a step, independently of the others.
+            let mut change = |value: &mut f32, scale: f64, u: f64, v: f64| {
+                if u < 0.2 {
+                    *value = ((v - 0.5) * scale) as f32;
+                }
+            };
+            change(&mut command.motor_voltage_v[LEFT], 0.2, draw(), draw());
+            change(&mut command.motor_voltage_v[RIGHT], 0.2, draw(), draw());
+            change(&mut command.delta_a_m, 0.2, draw(), draw());
+            change(&mut command.delta_s_m, 0.1, draw(), draw());
+            for axis in &mut torque {
+                if draw() < 0.2 {
+                    *axis = (draw() - 0.5) * 4.0;
+                }
+            }
+            plant.apply_command(&command);
+            plant.apply_payload_torque_command(torque, true);
+            if !cached {
+                plant.step_end_eval = None;
+            }
+            plant.step().unwrap();
+        }
+        plant
+    }
+
+    #[test]
+    fn the_step_end_evaluation_is_reused_only_where_it_changes_nothing() {
+        for ideal_actuators in [false, true] {
+            let with_cache = fly(ideal_actuators, true);
+            let without = fly(ideal_actuators, false);
+            let a = with_cache.state().to_vector();
+            let b = without.state().to_vector();
+            assert!(
+                a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "ideal_actuators = {ideal_actuators}: the cache changed the flight"
+            );
+            assert_eq!(with_cache.diagnostics(), without.diagnostics());
+            if !ideal_actuators {
+                // The motors moved, so the voltages reached the dynamics.
+                assert!(with_cache.state().pulley_angle_rad.iter().all(|&a| a != 0.0));
+            }
+        }
+    }
+
+    #[test]
+    fn the_key_tells_inputs_apart_bit_for_bit() {
+        let mut a = [0.0; EVAL_KEY_LEN];
+        let b = a;
+        assert!(same_bits(&a, &b));
+        a[STATE_LEN + 8] = -0.0;
+        assert!(!same_bits(&a, &b));
+        a[STATE_LEN + 8] = f64::NAN;
+        assert!(!same_bits(&a, &a));
     }
 }
