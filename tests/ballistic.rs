@@ -43,9 +43,11 @@ fn mirrored_initial_yaw_rate_mirrors_the_lateral_motion() {
     // Symmetry with lateral motion: a yaw-rate kick of +r and −r at release must give
     // touchdown East offsets of equal size and opposite sign (short flight: 600 s).
     let flight = |r_dps: f64| {
-        let mut init = InitialState::default();
-        init.canopy_rates_dps = [0.0, 0.0, r_dps];
-        init.payload_rates_dps = [0.0, 0.0, r_dps];
+        let init = InitialState {
+            canopy_rates_dps: [0.0, 0.0, r_dps],
+            payload_rates_dps: [0.0, 0.0, r_dps],
+            ..InitialState::default()
+        };
         let mut plant = Plant::new(&PlantParams::default(), &init, 0, 0.01).unwrap();
         for _ in 0..60_000 {
             plant.step().unwrap();

@@ -15,8 +15,8 @@ fn main() {
     loop {
         let done = plant.step().unwrap();
         k += 1;
-        if k % 20000 == 0 || k == 40000 {
-            let x = plant.state().clone();
+        if k.is_multiple_of(20000) || k == 40000 {
+            let x = *plant.state();
             let d = plant.diagnostics();
             let q_s = 0.5 * d.density_kg_m3 * d.airspeed_canopy_mps.powi(2) * g.canopy_area_m2;
             let tp = rotation_g_to_body(&x.euler_canopy_rad);

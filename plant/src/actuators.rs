@@ -109,6 +109,7 @@ pub struct LineGeometry {
 /// `delta_m` of that line (`side` = [`LEFT`] or [`RIGHT`]) at dynamic pressure × area
 /// `q_s`, canopy and payload attitudes `t_p`, `t_b` (G → body).
 #[must_use]
+#[allow(clippy::too_many_arguments)] // each is one quantity of 11.3–11.14
 pub fn line_tension(
     geo: &LineGeometry,
     cl_delta_a: f64,

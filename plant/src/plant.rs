@@ -714,7 +714,7 @@ mod tests {
         let mut torque = [0.0; 3];
         for _ in 0..3000 {
             // Each input changes with probability 0.2 on a step, independently of the others.
-            let mut change = |value: &mut f32, scale: f64, u: f64, v: f64| {
+            let change = |value: &mut f32, scale: f64, u: f64, v: f64| {
                 if u < 0.2 {
                     *value = ((v - 0.5) * scale) as f32;
                 }

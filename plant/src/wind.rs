@@ -266,14 +266,16 @@ mod tests {
 
     #[test]
     fn gust_process_has_table_variance_and_correlation() {
-        let mut p = GustWind::default();
-        p.enabled = true;
-        p.bands = vec![crate::params::GustBand {
-            reference_height_m: 1000.0,
-            sigma_mps: 0.8,
-            horizontal_correlation_time_s: 20.0,
-            vertical_correlation_time_s: 10.0,
-        }];
+        let p = GustWind {
+            enabled: true,
+            bands: vec![crate::params::GustBand {
+                reference_height_m: 1000.0,
+                sigma_mps: 0.8,
+                horizontal_correlation_time_s: 20.0,
+                vertical_correlation_time_s: 10.0,
+            }],
+            ..GustWind::default()
+        };
         let mut g = GustProcess::new(&p, ChaCha8Rng::seed_from_u64(7), 1000.0);
         let n = 400_000;
         let (mut s2, mut lag) = ([0.0f64; 3], [0.0f64; 3]);

@@ -201,8 +201,7 @@ impl Accumulator {
         if settled {
             self.settled_ticks += 1;
         }
-        for side in 0..2 {
-            let v = applied_v[side];
+        for (side, &v) in applied_v.iter().enumerate() {
             self.max_voltage_v = self.max_voltage_v.max(v.abs());
             let sign = if v > 0.0 {
                 1
@@ -481,6 +480,7 @@ pub fn logistic_wind_mps(a1_mps: f64, a2_km: f64, a3_km: f64, altitude_m: f64) -
 /// NEES eᵀP⁻¹e of a 6-vector against a covariance given as its upper triangle (row by
 /// row); `None` when P is not positive definite or holds NaN.
 #[must_use]
+#[allow(clippy::needless_range_loop)] // the index form mirrors the matrix algebra
 pub fn nees6(error: &[f64; 6], upper: &[f32; 21]) -> Option<f64> {
     let mut p = [[0.0f64; 6]; 6];
     let mut k = 0;
@@ -499,6 +499,7 @@ pub fn nees6(error: &[f64; 6], upper: &[f32; 21]) -> Option<f64> {
             let s: f64 = (0..j).map(|m| l[i][m] * l[j][m]).sum();
             if i == j {
                 let d = p[i][i] - s;
+                #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must fail too
                 if !(d > 0.0) {
                     return None;
                 }
@@ -663,6 +664,7 @@ mod estimation_tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // the index form mirrors the matrix algebra
     fn nees_of_a_diagonal_covariance_is_the_sum_of_squared_normalised_errors() {
         // P = diag(4, 4, 9, 0.01, 0.01, 0.04) as an upper triangle.
         let mut upper = [0.0f32; 21];
@@ -685,6 +687,7 @@ mod estimation_tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // the index form mirrors the matrix algebra
     fn nees_with_correlation_matches_the_inverse() {
         // 2×2 block [[1, 0.5], [0.5, 1]] on (x, vx), identity elsewhere.
         let mut p = [[0.0f64; 6]; 6];

@@ -38,8 +38,11 @@ fn shortened(name: &str, max_time_s: f64) -> LoadedScenario {
     sc
 }
 
+/// (topic, time, sequence, bytes) of one message.
+type Message = (String, u64, u32, Vec<u8>);
+
 /// (topic, time, sequence, bytes) of every message, in file order.
-fn messages(path: &Path) -> (Vec<(String, u64, u32, Vec<u8>)>, Option<log::Damage>) {
+fn messages(path: &Path) -> (Vec<Message>, Option<log::Damage>) {
     let mut out = Vec::new();
     let end = log::stream_log(path, |item| {
         if let LogItem::Message(m) = item {
@@ -481,8 +484,8 @@ fn replay_refuses_a_log_of_another_schema_or_fsw_version() {
 }
 
 /// A small log of a real flight, written once per test process.
-fn small_log() -> &'static (Vec<u8>, Vec<(String, u64, u32, Vec<u8>)>) {
-    static LOG: std::sync::OnceLock<(Vec<u8>, Vec<(String, u64, u32, Vec<u8>)>)> = std::sync::OnceLock::new();
+fn small_log() -> &'static (Vec<u8>, Vec<Message>) {
+    static LOG: std::sync::OnceLock<(Vec<u8>, Vec<Message>)> = std::sync::OnceLock::new();
     LOG.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("small.mcap");
@@ -494,7 +497,7 @@ fn small_log() -> &'static (Vec<u8>, Vec<(String, u64, u32, Vec<u8>)>) {
     })
 }
 
-fn read_mutated(bytes: &[u8], name: &str) -> Result<(Vec<(String, u64, u32, Vec<u8>)>, Option<log::Damage>), String> {
+fn read_mutated(bytes: &[u8], name: &str) -> Result<(Vec<Message>, Option<log::Damage>), String> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join(name);
     std::fs::write(&path, bytes).unwrap();
