@@ -58,5 +58,5 @@ fn spiral_with_motors_matches_the_ideal_spiral_and_the_thesis_loads() {
     assert!((500.0..=650.0).contains(&d), "diameter {d}");
     // Thesis: ≈ 13 N and 0.75 W (exact line speed: 0.19 W).
     assert_line_loads_of_the_thesis_order(s);
-    assert!(s.voltage_sign_changes < 20, "{}", s.voltage_sign_changes);
+    assert_no_chatter(s);
 }

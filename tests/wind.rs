@@ -3,7 +3,14 @@
 
 use system_tests::{builtin, fly};
 
-fn check_lands_on_track(name: &str) -> sil::summary::Summary {
+/// [m] the thesis' excursion (Fig. 10.33/10.36: ≈ 100–150 m), in its set-up (advective
+/// wind, steps); ours is 145 m.
+const THESIS_EXCURSION_M: std::ops::RangeInclusive<f64> = 100.0..=155.0;
+/// [m] with the wind in the aerodynamics and 60 s ramps the vehicle is pushed less (118 m).
+const PHYSICAL_EXCURSION_M: std::ops::RangeInclusive<f64> = 80.0..=155.0;
+
+/// Fly `name`; it must land < 10 m off the track after an excursion inside `excursion_m`.
+fn check_lands_on_track(name: &str, excursion_m: std::ops::RangeInclusive<f64>) -> sil::summary::Summary {
     let out = fly(&builtin(name), 0, None);
     let s = out.summary;
     assert!(s.touched_down, "{name}");
@@ -14,22 +21,18 @@ fn check_lands_on_track(name: &str) -> sil::summary::Summary {
     );
     // The wind does push the vehicle off: an excursion of the thesis' order (≈ 100–150 m).
     assert!(
-        (50.0..=300.0).contains(&s.max_lateral_excursion_m),
+        excursion_m.contains(&s.max_lateral_excursion_m),
         "{name}: excursion {}",
         s.max_lateral_excursion_m
     );
-    // No chatter: < 20 voltage sign changes per 100 s, saturated < 5 % of the time.
-    if s.settled_time_s > 0.0 {
-        let per_100s = s.voltage_sign_changes as f64 / s.settled_time_s * 100.0;
-        assert!(per_100s < 20.0, "{name}: {per_100s} sign changes per 100 s");
-        assert!(s.voltage_saturated_time_s < 0.05 * s.settled_time_s, "{name}");
-    }
+    // No chatter: < 20 voltage sign changes in every 100 s, saturated < 5 % of the time.
+    system_tests::assert_no_chatter(&s);
     s
 }
 
 #[test]
 fn blast_of_wind_lands_within_ten_metres_of_the_track() {
-    let s = check_lands_on_track("blast_of_wind");
+    let s = check_lands_on_track("blast_of_wind", THESIS_EXCURSION_M);
     assert!(
         (0.05..=3.0).contains(&s.max_motor_power_w),
         "power {}",
@@ -39,12 +42,12 @@ fn blast_of_wind_lands_within_ten_metres_of_the_track() {
 
 #[test]
 fn steady_crosswind_lands_within_ten_metres_of_the_track() {
-    check_lands_on_track("steady_crosswind");
-    check_lands_on_track("steady_crosswind_ideal");
+    check_lands_on_track("steady_crosswind", THESIS_EXCURSION_M);
+    check_lands_on_track("steady_crosswind_ideal", THESIS_EXCURSION_M);
 }
 
 #[test]
 fn physical_twins_land_within_ten_metres_of_the_track() {
-    check_lands_on_track("blast_of_wind_physical");
-    check_lands_on_track("steady_crosswind_physical");
+    check_lands_on_track("blast_of_wind_physical", PHYSICAL_EXCURSION_M);
+    check_lands_on_track("steady_crosswind_physical", PHYSICAL_EXCURSION_M);
 }

@@ -1,5 +1,7 @@
 //! Run summary: the figures a reviewer reads first (printed as JSON and stored in the log).
 
+use std::collections::VecDeque;
+
 use serde::Serialize;
 
 /// Summary of one run. Times in s, distances in m, velocities in m/s, angles in deg.
@@ -71,8 +73,14 @@ pub struct Summary {
     /// Sign changes of the applied supply voltage, both motors, counted while settled
     /// (no heading command, or more than `YAW_SETTLE_S` after its last change).
     pub voltage_sign_changes: u64,
+    /// The most settled sign changes (both motors) inside any window of
+    /// `VOLTAGE_WINDOW_S` = 100 s: the chatter bar (< 20) holds for every 100 s, not only
+    /// on average over the flight.
+    pub voltage_sign_changes_max_per_100s: u64,
     /// [s] time a supply voltage sat at its limit while settled (either motor).
     pub voltage_saturated_time_s: f64,
+    /// [s] the most settled saturated time (either motor) inside any 100 s window.
+    pub voltage_saturated_max_per_100s_s: f64,
     /// [s] time counted as settled for the two voltage figures.
     pub settled_time_s: f64,
     /// [mrad] largest |camera pointing angle α_x| (12.32) after the first 20 s.
@@ -168,6 +176,11 @@ pub struct Accumulator {
     voltage_sign_changes: u64,
     voltage_saturated_ticks: u64,
     settled_ticks: u64,
+    /// [s] times of the settled sign changes and saturated ticks of the last 100 s.
+    sign_change_window: VecDeque<f64>,
+    saturated_window: VecDeque<f64>,
+    sign_changes_max_window: u64,
+    saturated_ticks_max_window: u64,
     /// (time, continuous canopy heading [deg], North, East) at 1 Hz.
     track: Vec<(f64, f64, f64, f64)>,
     alpha_sum: f64,
@@ -180,6 +193,19 @@ pub struct Accumulator {
     camera_alpha_max_mrad: [f64; 2],
     payload_rate_max_mradps: f64,
     control_torque_max_nm: f64,
+}
+
+/// [s] length of the sliding window of the chatter figures.
+pub const VOLTAGE_WINDOW_S: f64 = 100.0;
+
+/// Push `time_s` into a sliding window of events, drop those older than
+/// [`VOLTAGE_WINDOW_S`], and return how many the window holds.
+fn window_count(window: &mut VecDeque<f64>, time_s: f64) -> u64 {
+    window.push_back(time_s);
+    while window.front().is_some_and(|&t| t <= time_s - VOLTAGE_WINDOW_S) {
+        window.pop_front();
+    }
+    window.len() as u64
 }
 
 /// [s] samples before this time are left out of the means (the release transient).
@@ -213,11 +239,15 @@ impl Accumulator {
             if sign != 0 {
                 if settled && self.voltage_sign[side] != 0 && sign != self.voltage_sign[side] {
                     self.voltage_sign_changes += 1;
+                    let n = window_count(&mut self.sign_change_window, time_s);
+                    self.sign_changes_max_window = self.sign_changes_max_window.max(n);
                 }
                 self.voltage_sign[side] = sign;
             }
             if motors && settled && v.abs() >= VOLTAGE_LIMIT_FRACTION * max_voltage_v {
                 self.voltage_saturated_ticks += 1;
+                let n = window_count(&mut self.saturated_window, time_s);
+                self.saturated_ticks_max_window = self.saturated_ticks_max_window.max(n);
             }
         }
         if cmd.is_finite() && self.heading_cmd_deg != Some(cmd) {
@@ -334,6 +364,15 @@ impl Accumulator {
             self.voltage_sign_changes,
             self.voltage_saturated_ticks as f64 * dt_s,
             self.settled_ticks as f64 * dt_s,
+        )
+    }
+
+    /// (sign changes, saturated time [s]) of the worst 100 s window, for a tick period `dt_s`.
+    #[must_use]
+    pub fn voltage_activity_worst_window(&self, dt_s: f64) -> (u64, f64) {
+        (
+            self.sign_changes_max_window,
+            self.saturated_ticks_max_window as f64 * dt_s,
         )
     }
 
@@ -662,6 +701,17 @@ pub fn wrap_deg(a: f64) -> f64 {
 #[cfg(test)]
 mod estimation_tests {
     use super::*;
+
+    #[test]
+    fn the_chatter_window_counts_the_events_of_the_last_100_s() {
+        let mut w = VecDeque::new();
+        let counts: Vec<u64> = [0.0, 10.0, 50.0, 99.9, 100.0, 150.5, 260.0]
+            .iter()
+            .map(|&t| window_count(&mut w, t))
+            .collect();
+        // At 100 s the event at 0 s has left the window (it covers (t − 100, t]).
+        assert_eq!(counts, [1, 2, 3, 4, 4, 3, 1]);
+    }
 
     #[test]
     #[allow(clippy::needless_range_loop)] // the index form mirrors the matrix algebra

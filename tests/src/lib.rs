@@ -40,21 +40,28 @@ pub fn rel(ours: f64, reference: f64) -> f64 {
     (ours - reference).abs() / reference.abs()
 }
 
-/// No chatter once settled: < 20 supply-voltage sign changes per 100 s of settled time,
-/// saturated < 5 % of it.
+/// No chatter once settled: fewer than 20 supply-voltage sign changes in every 100 s
+/// window of settled time (not only on average), saturated < 5 % of the settled time and
+/// < 5 s in every 100 s window.
 pub fn assert_no_chatter(s: &sil::summary::Summary) {
     assert!(s.settled_time_s > 4000.0, "settled {} s", s.settled_time_s);
-    let per_100s = s.voltage_sign_changes as f64 / s.settled_time_s * 100.0;
     assert!(
-        per_100s < 20.0,
-        "{} sign changes in {} s settled",
+        s.voltage_sign_changes_max_per_100s < 20,
+        "{} sign changes in the worst 100 s ({} in {} s settled)",
+        s.voltage_sign_changes_max_per_100s,
         s.voltage_sign_changes,
         s.settled_time_s
     );
+    assert!(s.voltage_sign_changes_max_per_100s <= s.voltage_sign_changes);
     assert!(
         s.voltage_saturated_time_s < 0.05 * s.settled_time_s,
         "saturated {} s of {} s",
         s.voltage_saturated_time_s,
         s.settled_time_s
+    );
+    assert!(
+        s.voltage_saturated_max_per_100s_s < 5.0,
+        "saturated {} s in the worst 100 s",
+        s.voltage_saturated_max_per_100s_s
     );
 }
