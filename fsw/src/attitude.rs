@@ -36,7 +36,10 @@
 //! (|z| = 0.872). Gain margins (all gains scaled): ×3.7 in (a), ×1.48 in (b). Stable for
 //! payload inertias 6–27.5 kg·m² (27.5 = I + m·R_B², rotation about the joint).
 //! **Yaw:** K_p = 1000 (thesis k3, no pendulum), K_d = 165: (a) |z| = 0.899, (b) 0.875, gain
-//! margin ×5.3 in (b). Saturation 36 N·m on every axis.
+//! margin ×5.3 in (b). The torque is bounded at 100 N·m on every axis: an authority
+//! bound for the acquisition of θ_d from a level start (the first seconds); in the gusts
+//! after it the law stays below the thesis' 36 N·m bar by itself (asserted by the tests,
+//! which the bound does not decide).
 //! The camera angles follow the payload attitude (α ≈ attitude error for the 0.76 m camera
 //! offset of 12.26), so these numbers assume attitude and rate knowledge well below a
 //! milliradian: the thesis feeds the true Euler angles (§12.5.2); with the 1 deg attitude
@@ -109,7 +112,7 @@ pub struct AttitudeLawParams {
     /// [N·m·s/rad] rate gains c1..c3 on the filtered body rates. Default: discrete design
     /// [450, 450, 165], each in [0, 1e6].
     pub kd_nms_per_rad: [f32; 3],
-    /// [N·m] torque limit per axis (∞ = none). Default 36, each in (0, ∞].
+    /// [N·m] torque limit per axis (∞ = none). Default 100, each in (0, ∞].
     pub max_torque_nm: [f32; 3],
     /// Rate term input. Default `filtered` (12.55–12.56).
     pub rate_input: AttitudeRateInput,
@@ -159,27 +162,27 @@ impl AttitudeLawParams {
     }
 
     /// Our discrete design of 12.56 for the 100 Hz tick: K_p = [12000, 12000, 1000],
-    /// K_d = [450, 450, 165], |τ| ≤ 36 N·m (poles in the module doc).
+    /// K_d = [450, 450, 165], |τ| ≤ 100 N·m (poles in the module doc).
     #[must_use]
     pub fn discrete_ideal_torque() -> Self {
         Self {
             actuator: AttitudeActuator::IdealTorque,
             kp_nm_per_rad: [12000.0, 12000.0, 1000.0],
             kd_nms_per_rad: [450.0, 450.0, 165.0],
-            max_torque_nm: [36.0; 3],
+            max_torque_nm: [100.0; 3],
             ..Self::thesis_reaction_wheels()
         }
     }
 
     /// Our discrete design of 12.56 for the fast (200 Hz) attitude loop, on the gyro rate:
-    /// K_p = [30000, 30000, 1000], K_d = [1500, 1500, 300], |τ| ≤ 36 N·m (module doc).
+    /// K_p = [30000, 30000, 1000], K_d = [1500, 1500, 300], |τ| ≤ 100 N·m (module doc).
     #[must_use]
     pub fn fast_loop_ideal_torque() -> Self {
         Self {
             actuator: AttitudeActuator::IdealTorque,
             kp_nm_per_rad: [30000.0, 30000.0, 1000.0],
             kd_nms_per_rad: [1500.0, 1500.0, 300.0],
-            max_torque_nm: [36.0; 3],
+            max_torque_nm: [100.0; 3],
             rate_input: AttitudeRateInput::Gyro,
             fast_loop: true,
             ..Self::thesis_reaction_wheels()
@@ -522,7 +525,11 @@ mod tests {
                     (last.3 + 12000.0 * last.1).abs() < 0.01 && !last.4,
                     "axis {axis}: {last:?}"
                 );
-                assert!(h.iter().all(|s| s.3.abs() <= 36.0));
+                // A sudden 30 N·m step is answered with at most twice its size (60.2 N·m
+                // with the delay), inside the 100 N·m bound: no saturation. (The gusts are
+                // no steps: there the law stays under 36 N·m, `tests/estimation.rs`.)
+                let peak = h.iter().fold(0.0f64, |a, s| a.max(s.3.abs()));
+                assert!(peak <= 61.0 && h.iter().all(|s| !s.4), "axis {axis}: peak {peak}");
             }
         }
         // Yaw (K_p = 1000): 2 N·m → 2.0 mrad.
@@ -568,7 +575,7 @@ mod tests {
         );
         // Pitch at zero is above θ_d = −0.0366: pitch down (negative torque).
         let t = payload_torque_command(&p, [0.0; 3], [0.0; 3]).torque_payload_body_nm;
-        assert!(t[1] < 0.0 && (t[1] + 36.0).abs() < 1e-3, "{t:?}");
+        assert!(t[1] < 0.0 && (t[1] + 100.0).abs() < 1e-3, "{t:?}");
     }
 
     #[test]

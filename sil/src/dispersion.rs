@@ -253,7 +253,11 @@ pub(crate) fn lookup_mut<'a>(tree: &'a mut Value, path: &[PathSegment]) -> Resul
                     None => {
                         return Err((
                             format!("{here} has {n} elements: index {i} is out of range"),
-                            format!("use an index from 0 to {}", n.saturating_sub(1)),
+                            if n == 0 {
+                                "the array is empty: give it elements in the scenario first".to_owned()
+                            } else {
+                                format!("use an index from 0 to {}", n - 1)
+                            },
                         ))
                     }
                 }

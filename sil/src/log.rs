@@ -955,6 +955,11 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
     };
     let mut pos: u64 = 8;
     let mut body = Vec::new();
+    // CRC-32 of the data section (the file from its first byte up to the DataEnd record),
+    // checked against the one DataEnd stores: the records outside the chunks (the
+    // scenario and summary metadata, channels) have no CRC of their own.
+    let mut data_section_crc = crc32fast::Hasher::new();
+    data_section_crc.update(&magic);
     loop {
         let remaining = file_len - pos;
         if remaining == 0 {
@@ -990,6 +995,22 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         if cut && opcode != op::CHUNK {
             walker.damage(pos, format!("the file ends inside a record (opcode 0x{opcode:02x}, {len} bytes, {available} present): cut short"));
             break;
+        }
+        if opcode == op::DATA_END {
+            let stored = body.get(..4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+            let computed = data_section_crc.clone().finalize();
+            if let Some(stored) = stored.filter(|&c| c != 0 && c != computed) {
+                walker.damage(
+                    pos,
+                    format!(
+                        "the data section's CRC-32 is {computed:08x}, the log recorded {stored:08x}: a record before byte {pos} is damaged (the scenario, metadata or channel records carry no CRC of their own)"
+                    ),
+                );
+                break;
+            }
+        } else {
+            data_section_crc.update(&head);
+            data_section_crc.update(&body);
         }
         let flow = if opcode == op::CHUNK {
             walker.chunk(pos, &body, cut, &mut on_item)

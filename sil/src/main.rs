@@ -1,6 +1,6 @@
 //! `sil`: fly scenarios, list them, validate against the thesis.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -23,7 +23,7 @@ enum Command {
         #[arg(long)]
         scenario: String,
         /// Seed of every random stream (gusts, sensor noise).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         seed: u64,
         /// Record the run to this MCAP file.
         #[arg(long, value_name = "FILE.mcap")]
@@ -36,7 +36,7 @@ enum Command {
         quiet: bool,
         /// End the flight at this simulated time [s] if it has not landed (default: the
         /// scenario's `[stop] max_time_s`).
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         max_time_s: Option<f64>,
         /// Processor in the loop: fly the fsw firmware under QEMU (mps2-an386, Cortex-M4F)
         /// instead of the in-process fsw (`make fsw-firmware` builds it).
@@ -61,7 +61,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Seed of the runs.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         seed: u64,
     },
     /// Time the flight software's step on this host over a whole flight (median, p99, worst).
@@ -70,7 +70,7 @@ enum Command {
         #[arg(long, default_value = "blast_of_wind")]
         scenario: String,
         /// Seed of the run.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         seed: u64,
     },
     /// Show what a log holds: metadata, channels and message counts.
@@ -83,10 +83,10 @@ enum Command {
     Replay {
         /// The MCAP log (written by `sil run --out`).
         log: PathBuf,
-        /// What-if: change a flight-software parameter, e.g. `--set fsw.guidance.omega_r_radps=50` (repeatable).
+        /// What-if: change a flight-software parameter, e.g. `--set fsw.guidance.yaw_rate_bandwidth_radps=50` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// What-if: a TOML file of flight-software parameters, e.g. `[fsw.guidance]` then `omega_r_radps = 50`.
+        /// What-if: a TOML file of flight-software parameters, e.g. `[fsw.guidance]` then `yaw_rate_bandwidth_radps = 50`.
         #[arg(long, value_name = "FILE.toml")]
         config: Option<PathBuf>,
         /// What-if: write the recorded and the replayed fsw outputs side by side to this MCAP.
@@ -141,7 +141,7 @@ enum Command {
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         runs: u64,
         /// Base seed: run k flies with seed splitmix64(seed ^ k·0x9e3779b97f4a7c15).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         seed: u64,
         /// Index of the first run (`--first-run K --runs 1` re-flies run K of a campaign alone).
         #[arg(long, default_value_t = 0)]
@@ -211,6 +211,7 @@ fn main() -> ExitCode {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_filter)),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
     match execute(cli.command) {
         Ok(code) => code,
@@ -219,6 +220,52 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `path` as the file system resolves it, for comparing paths that may not exist yet: the
+/// canonical parent directory joined with the file name (the path itself if the parent
+/// does not exist either).
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let parent = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    match (parent.canonicalize(), path.file_name()) {
+        (Ok(dir), Some(name)) => dir.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Check, before any work, the files a command will write: none is a directory, none is
+/// one of the command's inputs or another of its outputs, and each one's directory exists
+/// (it is created if missing). `outputs` and `inputs` pair a flag (`--out`) with its path.
+fn check_outputs(outputs: &[(&str, &Path)], inputs: &[(&str, &Path)]) -> Result<(), String> {
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        if path.is_dir() {
+            return Err(format!(
+                "{flag} {}: that is a directory; give a file name, e.g. {}",
+                path.display(),
+                path.join("flight.mcap").display()
+            ));
+        }
+        let me = resolved(path);
+        for (other_flag, other) in inputs.iter().chain(outputs.iter().take(i)) {
+            if resolved(other) == me {
+                return Err(format!(
+                    "{flag} {} is the same file as {other_flag}: writing it would destroy it; give another file name",
+                    path.display()
+                ));
+            }
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create the directory {} for {flag}: {e}", dir.display()))?;
+        }
+    }
+    Ok(())
 }
 
 fn execute(command: Command) -> Result<ExitCode, String> {
@@ -242,14 +289,17 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 }
                 sc.scenario.stop.max_time_s = t;
             }
-            if let Some(dir) = out
-                .as_ref()
-                .and_then(|p| p.parent())
-                .filter(|d| !d.as_os_str().is_empty())
-            {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| format!("cannot create the directory {} for --out: {e}", dir.display()))?;
-            }
+            let scenario_file = Path::new(&name);
+            let inputs: Vec<(&str, &Path)> = if scenario_file.is_file() {
+                vec![("--scenario", scenario_file)]
+            } else {
+                Vec::new()
+            };
+            let outputs: Vec<(&str, &Path)> = [("--out", out.as_deref()), ("--summary", summary.as_deref())]
+                .into_iter()
+                .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+                .collect();
+            check_outputs(&outputs, &inputs)?;
             tracing::info!(scenario = %sc.scenario.meta.name, seed, pil, "run");
             // Ctrl-C: end the flight after the current tick and finish the log; a second
             // Ctrl-C exits at once.
@@ -325,7 +375,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             } else {
                 out!("{}", validate::format_table(&checks));
             }
-            Ok(if checks.iter().all(|c| c.pass) {
+            Ok(if checks.iter().all(validate::Check::accepted) {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::FAILURE
@@ -402,6 +452,13 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             let options = sil::review::ReplayOptions { sets, config, out };
             if options.out.is_some() && !options.is_what_if() {
                 return Err("--out writes a what-if log: give --set KEY=VALUE or --config FILE too".to_owned());
+            }
+            if let Some(out) = &options.out {
+                let mut inputs = vec![("the log", log.as_path())];
+                if let Some(c) = &options.config {
+                    inputs.push(("--config", c.as_path()));
+                }
+                check_outputs(&[("--out", out.as_path())], &inputs)?;
             }
             let report = sil::review::replay(&log, &options).map_err(|e| e.to_string())?;
             if json {

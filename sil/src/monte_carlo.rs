@@ -489,6 +489,12 @@ pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Resul
     if options.runs == 0 {
         return Err("--runs must be at least 1".to_owned());
     }
+    if options.first_run.checked_add(options.runs).is_none() {
+        return Err(format!(
+            "--first-run {} --runs {}: the run indices would pass 2^64 − 1\n  = help: give a smaller --first-run or fewer --runs",
+            options.first_run, options.runs
+        ));
+    }
     let resolved =
         dispersion::resolve_all(&loaded.scenario).map_err(|e| format!("{}: {}", loaded.origin, e.message))?;
     let campaign = Campaign::new(
@@ -878,7 +884,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
                     let owner = if c.indices().contains(&i) {
                         format!("it belongs to shard {}/{}", i % c.shard.count, c.shard.count)
                     } else {
-                        format!("the campaign has runs {}..{}", c.first_run, c.first_run + c.runs)
+                        format!(
+                            "the campaign has runs {}..{}",
+                            c.first_run,
+                            c.first_run.saturating_add(c.runs)
+                        )
                     };
                     return Err(format!(
                         "{}: run {i} is not a run of shard {} ({owner})\n  = help: remove the file, or re-run the shard into a clean directory",
@@ -910,22 +920,31 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
         shard: Shard::ALL,
         ..first.clone()
     };
-    prepare_dir(out, &merged, force)?;
+    // Read and check every source file before the output directory is touched, so a
+    // damaged shard is named as it is and leaves no half-merged directory behind.
     let mut runs = Vec::new();
     for i in merged.indices() {
         let d = by_shard[&(i % first.shard.count)];
         let src = record_path(d, i);
-        let dst = record_path(out, i);
-        std::fs::copy(&src, &dst).map_err(|e| io_err("copy the run record to", &dst, &e))?;
-        let text = std::fs::read_to_string(&dst).map_err(|e| io_err("read", &dst, &e))?;
+        let text = std::fs::read_to_string(&src).map_err(|e| io_err("read", &src, &e))?;
         let r: RunRecord =
             serde_json::from_str(&text).map_err(|e| format!("{}: not a run record: {e}", src.display()))?;
+        let series = series_path(d, i);
+        if series.exists() {
+            read_series(&series)?;
+        }
+        runs.push((i, r.seed, r.error));
+    }
+    prepare_dir(out, &merged, force)?;
+    for i in merged.indices() {
+        let d = by_shard[&(i % first.shard.count)];
+        let dst = record_path(out, i);
+        std::fs::copy(record_path(d, i), &dst).map_err(|e| io_err("copy the run record to", &dst, &e))?;
         let series = series_path(d, i);
         if series.exists() {
             let dst = series_path(out, i);
             std::fs::copy(&series, &dst).map_err(|e| io_err("copy the series to", &dst, &e))?;
         }
-        runs.push((i, r.seed, r.error));
     }
     write_aggregate(out, &merged)?;
     Ok(CampaignReport {

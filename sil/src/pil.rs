@@ -74,6 +74,11 @@ pub enum PilError {
         /// Why it cannot be read.
         reason: String,
     },
+    /// The firmware file is not a 32-bit ARM ELF executable.
+    FirmwareNotArmElf {
+        /// The path given.
+        path: PathBuf,
+    },
     /// QEMU could not be started.
     QemuMissing {
         /// The binary tried.
@@ -119,6 +124,11 @@ impl core::fmt::Display for PilError {
             PilError::FirmwareMissing { path, reason } => write!(
                 f,
                 "the PIL firmware {} cannot be read ({reason})\n  = help: build it with `make fsw-firmware`, or give its path with --firmware",
+                path.display()
+            ),
+            PilError::FirmwareNotArmElf { path } => write!(
+                f,
+                "the PIL firmware {} is not a 32-bit ARM ELF executable\n  = help: build it with `make fsw-firmware` (target/firmware/thumbv7em-none-eabihf/release/fsw-firmware), or give its path with --firmware",
                 path.display()
             ),
             PilError::QemuMissing { qemu, reason } => write!(
@@ -351,6 +361,15 @@ impl PilLink {
             path: options.firmware.clone(),
             reason: e.to_string(),
         })?;
+        // A 32-bit little-endian ARM ELF executable (e_ident, e_machine = 40); anything else
+        // would only time out under QEMU.
+        let is_arm_elf =
+            elf.len() > 20 && elf[..4] == *b"\x7fELF" && elf[4] == 1 && elf[5] == 1 && elf[18..20] == [40, 0];
+        if !is_arm_elf {
+            return Err(PilError::FirmwareNotArmElf {
+                path: options.firmware.clone(),
+            });
+        }
         let qemu_version = qemu_version(&options.qemu)?;
         let args: Vec<String> = qemu_base_args(&options.firmware)
             .into_iter()

@@ -417,8 +417,13 @@ fn apply_overrides(
                 "a replay re-runs the flight software against the recorded plant; change `fsw.*` keys only (a plant change needs a new `sil run`)".to_owned(),
             ));
         }
-        let path =
-            parse_path(key).map_err(|m| fail(which, m, "keys look like `fsw.guidance.omega_r_radps`".to_owned()))?;
+        let path = parse_path(key).map_err(|m| {
+            fail(
+                which,
+                m,
+                "keys look like `fsw.guidance.yaw_rate_bandwidth_radps`".to_owned(),
+            )
+        })?;
         let slot = lookup_mut(&mut tree, &path).map_err(|(m, h)| fail(which, m, h))?;
         let value = match (&*slot, value) {
             (Value::Float(_), Value::Integer(i)) => Value::Float(i as f64),
@@ -441,7 +446,7 @@ fn apply_overrides(
             return Err(fail(
                 &which,
                 "no `=`".to_owned(),
-                "write `--set KEY=VALUE`, e.g. `--set fsw.guidance.omega_r_radps=50`".to_owned(),
+                "write `--set KEY=VALUE`, e.g. `--set fsw.guidance.yaw_rate_bandwidth_radps=50`".to_owned(),
             ));
         };
         let key = key.trim();
@@ -466,7 +471,7 @@ fn apply_overrides(
             fail(
                 &which,
                 e.message().to_owned(),
-                "the file must be TOML, e.g. `[fsw.guidance]` then `omega_r_radps = 50`".to_owned(),
+                "the file must be TOML, e.g. `[fsw.guidance]` then `yaw_rate_bandwidth_radps = 50`".to_owned(),
             )
         })?;
         let mut leaves = Vec::new();
@@ -479,7 +484,8 @@ fn apply_overrides(
         fail(
             "what-if",
             format!("the changed scenario does not fit the schema: {}", e.message()),
-            String::new(),
+            "check the key's spelling and type against the scenario reference (sil/scenarios/ballistic.toml documents every key)"
+                .to_owned(),
         )
     })?;
     scenario.validate().map_err(|v| {

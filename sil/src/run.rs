@@ -473,6 +473,8 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
             east_m = td.position_ned_m[1],
             "touchdown"
         ),
+        // An interrupted run says so itself (the caller reports the interruption).
+        None if interrupted => {}
         None => tracing::warn!(
             sim_time_s = end.final_truth.time_s,
             "no touchdown before the time limit"

@@ -177,6 +177,35 @@ impl Scenario {
             });
         }
         self.stop.validate()?;
+        // The fsw's attitude law commands the actuator the plant flies (or is off).
+        use fsw::attitude::AttitudeActuator as Law;
+        use plant::attitude::AttitudeActuatorKind as Kind;
+        let law = self.fsw.attitude.actuator;
+        let plant_kind = self.plant.attitude_actuator.kind;
+        let matches = matches!(
+            (law, plant_kind),
+            (Law::None, _) | (Law::IdealTorque, Kind::IdealTorque) | (Law::ReactionWheels, Kind::ReactionWheels)
+        );
+        if !matches {
+            let name = |k: Kind| match k {
+                Kind::None => "none",
+                Kind::IdealTorque => "ideal_torque",
+                Kind::ReactionWheels => "reaction_wheels",
+            };
+            let law_name = match law {
+                Law::None => "none",
+                Law::IdealTorque => "ideal_torque",
+                Law::ReactionWheels => "reaction_wheels",
+            };
+            return Err(text(
+                "fsw.attitude.actuator",
+                law_name,
+                &format!(
+                    "the plant's attitude actuator (`[plant.attitude_actuator] kind = \"{}\"`), or \"none\" to switch the law off",
+                    name(plant_kind)
+                ),
+            ));
+        }
         Ok(())
     }
 }

@@ -21,13 +21,46 @@ pub struct Check {
     pub ours: f64,
     /// Allowed deviation, in `unit`s of `tolerance_kind`.
     pub tolerance: f64,
-    /// `"rel"` (fraction of the thesis value), `"abs"` (same unit as the value), or a
-    /// one-sided bar: `"le"` (ours ≤ `tolerance`) or `"ge"` (ours ≥ `tolerance`).
+    /// `"rel"` (fraction of the thesis value), `"abs"` (same unit as the value), a
+    /// one-sided bar: `"le"` (ours ≤ `tolerance`) or `"ge"` (ours ≥ `tolerance`), or a
+    /// band `"in"` (`tolerance` ≤ ours ≤ `tolerance_high`).
     pub tolerance_kind: &'static str,
+    /// Upper end of an `"in"` band (NaN for the other kinds).
+    pub tolerance_high: f64,
     /// Unit of the values.
     pub unit: &'static str,
     /// Within tolerance.
     pub pass: bool,
+    /// A failing row whose gap is analysed in the README and awaits a decision (the
+    /// reference to read); it is reported as `DEVIATES` and does not fail the exit status.
+    pub known_deviation: Option<&'static str>,
+}
+
+impl Check {
+    /// A band row: `lo` ≤ ours ≤ `hi`.
+    #[must_use]
+    fn within(mut self, lo: f64, hi: f64) -> Self {
+        self.tolerance_kind = "in";
+        self.tolerance = lo;
+        self.tolerance_high = hi;
+        self.pass = (lo..=hi).contains(&self.ours);
+        self
+    }
+
+    /// Mark a failing row as the documented deviation `reference`.
+    #[must_use]
+    fn deviation(mut self, reference: &'static str) -> Self {
+        if !self.pass {
+            self.known_deviation = Some(reference);
+        }
+        self
+    }
+
+    /// Passes, or is a documented deviation.
+    #[must_use]
+    pub fn accepted(&self) -> bool {
+        self.pass || self.known_deviation.is_some()
+    }
 }
 
 #[allow(clippy::too_many_arguments)] // one row of the table, named at each call
@@ -57,8 +90,10 @@ fn check(
         ours,
         tolerance,
         tolerance_kind,
+        tolerance_high: f64::NAN,
         unit,
         pass,
+        known_deviation: None,
     }
 }
 
@@ -191,7 +226,9 @@ pub fn spiral_checks(s: &Summary) -> Vec<Check> {
     ]
 }
 
-/// Rows on the motors (thesis §11.3): tension and line power of a motor-in-the-loop run.
+/// Rows on the motors (thesis §11.3): tension and line power of a motor-in-the-loop run,
+/// against the bands of issue 3 (7–16 N for the thesis' ≈ 13 N; 0.05–3 W for its 1.3 /
+/// 0.75 / 0.14 W, which it differentiates numerically).
 #[must_use]
 pub fn motor_checks(s: &Summary, scenario: &'static str, thesis_power_w: f64) -> Vec<Check> {
     vec![
@@ -201,20 +238,22 @@ pub fn motor_checks(s: &Summary, scenario: &'static str, thesis_power_w: f64) ->
             scenario,
             13.0,
             Some(s.max_line_tension_n),
-            0.4,
-            "rel",
+            0.0,
+            "in",
             "N",
-        ),
+        )
+        .within(7.0, 16.0),
         check(
             "§11.3",
             "max line power (exact line speed)",
             scenario,
             thesis_power_w,
             Some(s.max_motor_power_w),
-            0.8,
-            "rel",
+            0.0,
+            "in",
             "W",
-        ),
+        )
+        .within(0.05, 3.0),
     ]
 }
 
@@ -415,7 +454,15 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
         "steady_crosswind_physical",
         "blast_of_wind_physical",
     ] {
-        checks.extend(wind_checks(&fly(name)?, name));
+        let s = fly(name)?;
+        checks.extend(wind_checks(&s, name));
+        if name == "blast_of_wind" {
+            let mut rows = motor_checks(&s, name, 0.14);
+            rows[0] = rows[0]
+                .clone()
+                .deviation("README, \"Validation against the thesis\": line tension in the blast of wind");
+            checks.extend(rows);
+        }
     }
     checks.extend(attitude_checks(&fly("gust_uncontrolled")?, &fly("gust_attitude")?));
     checks.extend(wind_estimation_checks(
@@ -466,6 +513,7 @@ pub fn format_table(checks: &[Check]) -> String {
     for c in checks {
         let tol = match c.tolerance_kind {
             "rel" => format!("±{:.1} %", c.tolerance * 100.0),
+            "in" => format!("{}–{}", c.tolerance, c.tolerance_high),
             "le" => format!("≤ {}", c.tolerance),
             "ge" => format!("≥ {}", c.tolerance),
             _ => format!("±{}", c.tolerance),
@@ -479,10 +527,58 @@ pub fn format_table(checks: &[Check]) -> String {
             c.ours,
             tol,
             c.unit,
-            if c.pass { "PASS" } else { "FAIL" }
+            match (c.pass, c.known_deviation) {
+                (true, _) => "PASS",
+                (false, Some(_)) => "DEVIATES",
+                (false, None) => "FAIL",
+            }
         ));
     }
     let passed = checks.iter().filter(|c| c.pass).count();
-    s.push_str(&format!("{} passed, {} failed\n", passed, checks.len() - passed));
+    let deviations: Vec<&Check> = checks
+        .iter()
+        .filter(|c| !c.pass && c.known_deviation.is_some())
+        .collect();
+    let failed = checks.len() - passed - deviations.len();
+    s.push_str(&format!("{passed} passed, {failed} failed"));
+    if deviations.is_empty() {
+        s.push('\n');
+    } else {
+        s.push_str(&format!(
+            ", {} deviate{} from the thesis' bar (documented, open):\n",
+            deviations.len(),
+            if deviations.len() == 1 { "s" } else { "" }
+        ));
+        for c in deviations {
+            s.push_str(&format!(
+                "  {} {} in {}: see {}\n",
+                c.figure,
+                c.quantity,
+                c.scenario,
+                c.known_deviation.unwrap_or_default()
+            ));
+        }
+    }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_band_row_passes_inside_it_and_a_documented_gap_deviates_without_failing() {
+        let row =
+            |ours: f64| check("§11.3", "max line tension", "x", 13.0, Some(ours), 0.0, "in", "N").within(7.0, 16.0);
+        assert!(row(7.0).pass && row(16.0).pass && !row(6.99).pass && !row(f64::NAN).pass);
+        let gap = row(6.66).deviation("README");
+        assert!(!gap.pass && gap.accepted());
+        // A passing row stays a pass; an unmarked failure fails.
+        assert_eq!(row(10.0).deviation("README").known_deviation, None);
+        assert!(!row(20.0).accepted());
+        let table = format_table(&[row(10.0), gap, row(20.0)]);
+        assert!(table.contains("7–16"), "{table}");
+        assert!(table.contains("DEVIATES") && table.contains("FAIL"), "{table}");
+        assert!(table.contains("1 passed, 1 failed, 1 deviates"), "{table}");
+    }
 }

@@ -335,10 +335,28 @@ fn a_missing_firmware_or_qemu_is_a_clear_error_before_any_log_is_written() {
         "{err}"
     );
     assert!(!log_path.exists());
-    // Any readable file as firmware, a QEMU that is not there.
+    // A file that is no ARM ELF (this host's `sil` binary): refused at once, not after
+    // QEMU's start-up timeout.
     let out = sil_bin()
         .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
         .arg(env!("CARGO_BIN_EXE_sil"))
+        .arg("--out")
+        .arg(&log_path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("is not a 32-bit ARM ELF executable"), "{err}");
+    assert!(!log_path.exists());
+    // An ARM ELF header as firmware, a QEMU that is not there.
+    let fake_elf = dir.path().join("fake.elf");
+    let mut header = vec![0u8; 52];
+    header[..6].copy_from_slice(&[0x7f, b'E', b'L', b'F', 1, 1]);
+    header[18] = 40; // e_machine = EM_ARM
+    std::fs::write(&fake_elf, header).unwrap();
+    let out = sil_bin()
+        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
+        .arg(&fake_elf)
         .args(["--qemu", "/nonexistent/qemu-system-arm", "--out"])
         .arg(&log_path)
         .output()

@@ -618,3 +618,22 @@ fn the_foxglove_layout_plots_fields_that_a_log_has() {
     );
     assert!(fields.contains_key("/foxglove/tf"));
 }
+
+#[test]
+fn a_changed_byte_in_the_stored_scenario_is_damage_not_a_divergence() {
+    // The scenario lives in a metadata record, outside the chunks and their CRCs; the
+    // data section's CRC (MCAP DataEnd) covers it.
+    let (bytes, _) = small_log();
+    let needle = b"lateral_velocity_gain = 1e-2";
+    let at = bytes
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .expect("the stored scenario holds the PD gain");
+    let mut b = bytes.clone();
+    b[at + needle.len() - 4] = b'3'; // 1e-2 → 3e-2
+    let (_, damage) = read_mutated(&b, "scenario_edited.mcap").unwrap();
+    let damage = damage.expect("a changed scenario byte is reported");
+    assert!(damage.reason.contains("data section's CRC-32"), "{}", damage.reason);
+    // The intact log reads without damage.
+    assert!(read_mutated(bytes, "intact.mcap").unwrap().1.is_none());
+}

@@ -293,3 +293,26 @@ fn scenario_round_trips_through_toml() {
         .scenario;
     assert_eq!(back, s);
 }
+
+#[test]
+fn an_attitude_law_for_another_actuator_than_the_plants_is_refused() {
+    let text = format!(
+        "{HEAD}[plant.attitude_actuator]\nkind = \"reaction_wheels\"\n\n[fsw.attitude]\nactuator = \"ideal_torque\"\n"
+    );
+    let (_, msg, path) = load_err(&text);
+    assert!(
+        msg.contains("fsw.attitude.actuator = \"ideal_torque\" is invalid")
+            && msg.contains("kind = \"reaction_wheels\"")
+            && msg.contains(&format!("{}:", path.display())),
+        "{msg}"
+    );
+    // The plant may carry an actuator the law leaves off, and the matching pair loads.
+    let (_dir, path) = file(&format!(
+        "{HEAD}[plant.attitude_actuator]\nkind = \"reaction_wheels\"\n"
+    ));
+    assert!(scenario::load(path.to_str().unwrap()).is_ok());
+    let (_dir, path) = file(&format!(
+        "{HEAD}[plant.attitude_actuator]\nkind = \"ideal_torque\"\n\n[fsw.attitude]\nactuator = \"ideal_torque\"\n"
+    ));
+    assert!(scenario::load(path.to_str().unwrap()).is_ok());
+}
