@@ -4,6 +4,7 @@
 #   make run            one SIL descent: out/$(SCENARIO).mcap and out/$(SCENARIO).json
 #                       (make run SCENARIO=foo for another scenario)
 #   make test           every test of the workspace (the test command of the README)
+#   make test-campaigns the thesis' 500-run wind-estimation campaigns, asserted (≈ 40 min)
 #   make bench          the SIL benchmarks
 #   make fsw-embedded   fsw cross-built for $(EMBEDDED_TARGETS) into target/embedded
 #   make fsw-size       size of fsw on those targets (sections and state struct)
@@ -25,7 +26,7 @@ EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
 FIRMWARE ?= target/firmware/thumbv7em-none-eabihf/release/fsw-firmware
 
 .DEFAULT_GOAL := build
-.PHONY: build run run-pil test bench fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
+.PHONY: build run run-pil test test-campaigns bench fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
 
 build:
 	$(CARGO) build --release --workspace
@@ -37,6 +38,9 @@ run:
 
 test:
 	$(CARGO) test --release --workspace
+
+test-campaigns:
+	$(CARGO) test --release -p system-tests --test campaigns -- --ignored --nocapture
 
 # Criterion benches (plant derivative/step, 600 s SIL runs), then the whole ballistic
 # descent through `sil run` without and with MCAP: wall time and log size.

@@ -3,41 +3,17 @@
 //! density EKF (§13.2.2), and the consistency of the navigation filter over a campaign.
 //!
 //! The thesis' campaigns have 500 runs of a whole descent; these tests fly small
-//! campaigns (a few whole descents, or 50 short flights) so that `make test` stays
-//! affordable, and `sil monte-carlo --runs 500` flies the full ones (README).
+//! campaigns (a few to 50 whole descents) so that `make test` stays affordable;
+//! `make test-campaigns` (tests/campaigns.rs) flies and asserts the full ones.
 
 use std::path::Path;
 
-use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
 use sil::series::{Channel, Series};
-use system_tests::{builtin, fly};
+use system_tests::{builtin, fly, stat};
 
-/// `aggregate.json` of a campaign of `runs` runs of `sc`, flown in `dir`.
+/// `aggregate.json` of a campaign of `runs` runs of `sc` (base seed 2026, 2 jobs) in `dir`.
 fn campaign(sc: &sil::scenario::LoadedScenario, runs: u64, dir: &Path) -> serde_json::Value {
-    let report = run_campaign(
-        sc,
-        &CampaignOptions {
-            base_seed: 2026,
-            first_run: 0,
-            runs,
-            shard: Shard { index: 0, count: 1 },
-            jobs: 2,
-            out: dir.to_path_buf(),
-            progress: false,
-            force: true,
-            record_logs: false,
-        },
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    assert!(report.failed().is_empty(), "failed runs {:?}", report.failed());
-    let text = std::fs::read_to_string(dir.join("aggregate.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
-}
-
-fn stat(agg: &serde_json::Value, key: &str, what: &str) -> f64 {
-    agg["summary"][key][what]
-        .as_f64()
-        .unwrap_or_else(|| panic!("aggregate has no {key}.{what}"))
+    system_tests::campaign(sc, 2026, runs, 2, dir, false)
 }
 
 /// Mean of one series channel over [t0, t1).
@@ -179,6 +155,31 @@ fn forward_prediction_after_the_first_update_is_within_25_percent() {
 }
 
 #[test]
+fn forward_prediction_over_the_thesis_box_of_profiles_is_within_25_percent() {
+    // §13.1.4 averages over a grid of (a1, a2, a3); here 12 runs each draw one profile from
+    // the same box (the scenario's dispersions). Every run, not only the mean, stays
+    // within the bar after the first update.
+    let dir = tempfile::tempdir().unwrap();
+    let agg = campaign(&builtin("wind_prediction_dispersed"), 12, dir.path());
+    let worst = stat(&agg, "wind_prediction_error_max_pct", "max");
+    assert!(worst <= 25.0, "largest forward-prediction error of any run {worst} %");
+    // The profiles did differ: the runs' records carry the drawn coefficients.
+    let mut a2 = Vec::new();
+    for k in 0..12 {
+        let text = std::fs::read_to_string(dir.path().join(format!("runs/run_{k:05}.json"))).unwrap();
+        let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let drawn = r["dispersed"].as_array().expect("dispersed values");
+        let v = drawn.iter().find(|d| d["key"] == "plant.drift_wind.a2_km").unwrap()["value"]
+            .as_f64()
+            .unwrap();
+        assert!((20.0..=38.0).contains(&v));
+        a2.push(v);
+    }
+    let spread = a2.iter().cloned().fold(f64::MIN, f64::max) - a2.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 6.0, "a2 spread {spread} km");
+}
+
+#[test]
 fn density_ekf_meets_13_2_2() {
     let s = fly(&builtin("density_estimation"), 5, None).summary;
     let early = s.density_error_early_pct.unwrap();
@@ -189,12 +190,10 @@ fn density_ekf_meets_13_2_2() {
 
 #[test]
 fn navigation_filter_is_consistent_over_a_50_run_campaign() {
-    // 50 flights of the first 300 s of the noisy-sensor S maneuver (the turn starts at
-    // 300 s: this is the release transient and the straight glide).
+    // 50 whole descents of the noisy-sensor S maneuver: the release transient, the straight
+    // glide, both 180° turns (300 s and 2000 s) and the flight to the ground.
     let dir = tempfile::tempdir().unwrap();
-    let mut sc = builtin("s_maneuver_nav");
-    sc.scenario.stop.max_time_s = 300.0;
-    let agg = campaign(&sc, 50, dir.path());
+    let agg = campaign(&builtin("s_maneuver_nav"), 50, dir.path());
     let inside = stat(&agg, "nav_nees_inside_95_fraction", "mean");
     let worst = stat(&agg, "nav_nees_inside_95_fraction", "min");
     assert!(

@@ -645,7 +645,12 @@ mod unit_tests {
             let loaded = crate::scenario::load(name).unwrap();
             let tree = nominal_tree(&loaded.scenario).unwrap();
             let back: Scenario = tree.try_into().unwrap();
-            assert_eq!(back, loaded.scenario, "{name}");
+            // The tree leaves the dispersions out (it is what each run flies).
+            let nominal = Scenario {
+                dispersion: Vec::new(),
+                ..loaded.scenario.clone()
+            };
+            assert_eq!(back, nominal, "{name}");
         }
     }
 

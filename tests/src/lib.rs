@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
 use sil::run::{run, RunOptions, RunOutput};
 use sil::scenario::{self, LoadedScenario, ScenarioOrigin};
 
@@ -64,4 +65,43 @@ pub fn assert_no_chatter(s: &sil::summary::Summary) {
         "saturated {} s in the worst 100 s",
         s.voltage_saturated_max_per_100s_s
     );
+}
+
+/// Fly `sc` as a campaign of `runs` runs with base seed `base_seed` on `jobs` cores into
+/// `dir` (no run may fail); returns its `aggregate.json`.
+#[must_use]
+pub fn campaign(
+    sc: &LoadedScenario,
+    base_seed: u64,
+    runs: u64,
+    jobs: usize,
+    dir: &Path,
+    progress: bool,
+) -> serde_json::Value {
+    let report = run_campaign(
+        sc,
+        &CampaignOptions {
+            base_seed,
+            first_run: 0,
+            runs,
+            shard: Shard { index: 0, count: 1 },
+            jobs,
+            out: dir.to_path_buf(),
+            progress,
+            force: true,
+            record_logs: false,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(report.failed().is_empty(), "failed runs {:?}", report.failed());
+    let text = std::fs::read_to_string(dir.join("aggregate.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// `what` (mean, min, max, …) of the summary figure `key` in a campaign aggregate.
+#[must_use]
+pub fn stat(agg: &serde_json::Value, key: &str, what: &str) -> f64 {
+    agg["summary"][key][what]
+        .as_f64()
+        .unwrap_or_else(|| panic!("aggregate has no {key}.{what}"))
 }
