@@ -302,6 +302,7 @@ fn a_firmware_panic_is_a_clear_error_and_the_log_keeps_the_flight() {
 #[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
 fn a_file_that_is_no_firmware_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
+    // Not an ELF at all: refused before QEMU starts.
     let junk = dir.path().join("junk.elf");
     std::fs::write(&junk, b"not an ELF").unwrap();
     let out = sil_bin()
@@ -311,10 +312,8 @@ fn a_file_that_is_no_firmware_is_a_clear_error() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("the PIL firmware exited") && err.contains("t = 0.000 s"),
-        "{err}"
-    );
+    assert!(err.contains("is not a 32-bit ARM ELF executable"), "{err}");
+    // (A firmware that starts and then stops: `a_firmware_panic_is_a_clear_error_and_the_log_keeps_the_flight`.)
 }
 
 #[test]
