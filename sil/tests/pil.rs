@@ -320,54 +320,43 @@ fn a_file_that_is_no_firmware_is_a_clear_error() {
 fn a_missing_firmware_or_qemu_is_a_clear_error_before_any_log_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let log_path = dir.path().join("never.mcap");
-    let out = sil_bin()
-        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
-        .arg(dir.path().join("no-such.elf"))
-        .arg("--out")
-        .arg(&log_path)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    // `sil run --pil --firmware FIRMWARE [extra] --out LOG`: it must fail with exit 1
+    // before writing the log; returns its stderr.
+    let refused = |firmware: &Path, extra: &[&str]| {
+        let out = sil_bin()
+            .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
+            .arg(firmware)
+            .args(extra)
+            .arg("--out")
+            .arg(&log_path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(!log_path.exists());
+        err
+    };
+    let err = refused(&dir.path().join("no-such.elf"), &[]);
     assert!(
         err.contains("no-such.elf cannot be read") && err.contains("make fsw-firmware"),
         "{err}"
     );
-    assert!(!log_path.exists());
     // A file that is no ARM ELF (this host's `sil` binary): refused at once, not after
     // QEMU's start-up timeout.
-    let out = sil_bin()
-        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
-        .arg(env!("CARGO_BIN_EXE_sil"))
-        .arg("--out")
-        .arg(&log_path)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let err = refused(Path::new(env!("CARGO_BIN_EXE_sil")), &[]);
     assert!(err.contains("is not a 32-bit ARM ELF executable"), "{err}");
-    assert!(!log_path.exists());
     // An ARM ELF header as firmware, a QEMU that is not there.
     let fake_elf = dir.path().join("fake.elf");
     let mut header = vec![0u8; 52];
     header[..6].copy_from_slice(&[0x7f, b'E', b'L', b'F', 1, 1]);
     header[18] = 40; // e_machine = EM_ARM
     std::fs::write(&fake_elf, header).unwrap();
-    let out = sil_bin()
-        .args(["run", "--quiet", "--scenario", "ballistic", "--pil", "--firmware"])
-        .arg(&fake_elf)
-        .args(["--qemu", "/nonexistent/qemu-system-arm", "--out"])
-        .arg(&log_path)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let err = refused(&fake_elf, &["--qemu", "/nonexistent/qemu-system-arm"]);
     assert!(
         err.contains("cannot start QEMU `/nonexistent/qemu-system-arm`")
             && err.contains("apt-get install qemu-system-arm"),
         "{err}"
     );
-    assert!(!log_path.exists());
     // --firmware belongs to --pil.
     let out = sil_bin()
         .args(["run", "--scenario", "ballistic", "--firmware", "x.elf"])

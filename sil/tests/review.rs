@@ -644,71 +644,37 @@ fn an_output_that_would_overwrite_an_input_is_refused_before_any_work() {
     let log_path = dir.path().join("flight.mcap");
     let (bytes, _) = small_log();
     std::fs::write(&log_path, bytes).unwrap();
+    // Run `sil` with `args`; (exit status, stderr).
+    let sil = |args: &[&std::ffi::OsStr]| {
+        let out = sil_bin().args(args).output().unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let run_1s = ["run", "--quiet", "--scenario", "ballistic", "--max-time-s", "1"].map(std::ffi::OsStr::new);
     // What-if into the replayed log itself (spelled another way).
     let same = dir.path().join(".").join("flight.mcap");
-    let out = sil_bin()
-        .arg("replay")
-        .arg(&log_path)
-        .args(["--set", "fsw.guidance.lateral_velocity_gain=0.02", "--out"])
-        .arg(&same)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let set = ["--set", "fsw.guidance.lateral_velocity_gain=0.02", "--out"].map(std::ffi::OsStr::new);
+    let (code, err) = sil(&[
+        &[std::ffi::OsStr::new("replay"), log_path.as_os_str()],
+        &set[..],
+        &[same.as_os_str()],
+    ]
+    .concat());
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("is the same file as the log"), "{err}");
     assert_eq!(std::fs::read(&log_path).unwrap(), *bytes, "the log is intact");
     // --summary onto --out, and --out onto a directory: refused before the flight.
     let x = dir.path().join("x.mcap");
-    let out = sil_bin()
-        .args([
-            "run",
-            "--quiet",
-            "--scenario",
-            "ballistic",
-            "--max-time-s",
-            "1",
-            "--out",
-        ])
-        .arg(&x)
-        .arg("--summary")
-        .arg(&x)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let flags = ["--out", "--summary"].map(std::ffi::OsStr::new);
+    let (code, err) = sil(&[&run_1s[..], &[flags[0], x.as_os_str(), flags[1], x.as_os_str()]].concat());
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("--summary") && err.contains("same file as --out"), "{err}");
     assert!(!x.exists());
-    let out = sil_bin()
-        .args([
-            "run",
-            "--quiet",
-            "--scenario",
-            "ballistic",
-            "--max-time-s",
-            "1",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let (code, err) = sil(&[&run_1s[..], &[flags[0], dir.path().as_os_str()]].concat());
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("that is a directory"), "{err}");
     // A summary into a directory that does not exist yet: created.
     let deep = dir.path().join("new/dir/s.json");
-    let out = sil_bin()
-        .args([
-            "run",
-            "--quiet",
-            "--scenario",
-            "ballistic",
-            "--max-time-s",
-            "1",
-            "--summary",
-        ])
-        .arg(&deep)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let (code, err) = sil(&[&run_1s[..], &[flags[1], deep.as_os_str()]].concat());
+    assert_eq!(code, Some(0), "{err}");
     assert!(deep.exists());
 }
