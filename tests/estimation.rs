@@ -49,26 +49,23 @@ fn wind_estimate_in_drift_and_gust_wind_matches_13_1_3() {
     }
 }
 
-/// (real, predicted) error during the turn (600–1500 s) and after it (2000–3000 s, at the
-/// same altitude), each relative to the straight flight with the same seed and wind.
-fn maneuver_error_ratios(lever_arm_compensation: bool) -> ((f64, f64), (f64, f64)) {
-    let with = |name: &str| {
-        let mut sc = builtin(name);
-        sc.scenario.fsw.wind_estimation.lever_arm_compensation = lever_arm_compensation;
-        fly(&sc, 3, None).series
-    };
-    let straight = with("wind_estimation_drift");
-    let turning = with("wind_estimation_maneuver");
-    // The same seed and wind: before 500 s both flights are the same.
+/// (real, predicted) error of `turning` during [t0, t1) and after its turn (2000–3000 s,
+/// against `straight` at the same altitude: the turning flight is lower at any given time
+/// after the turn), each relative to `straight`, flown with the same seed and wind.
+fn turn_error_ratios(
+    straight: &sil::scenario::LoadedScenario,
+    turning: &sil::scenario::LoadedScenario,
+    (t0, t1): (f64, f64),
+) -> ((f64, f64), (f64, f64)) {
+    let straight = fly(straight, 3, None).series;
+    let turning = fly(turning, 3, None).series;
+    // The same seed and wind: before the turn both flights are the same.
     let before = (
         mean_over(&straight, Channel::WindErrorPredictedMps, 100.0, 490.0),
         mean_over(&turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
     );
     assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
-    let during =
-        |channel: Channel| mean_over(&turning, channel, 600.0, 1500.0) / mean_over(&straight, channel, 600.0, 1500.0);
-    // After the turn: compared at the same altitude (the turning flight is lower at any
-    // given time after the turn).
+    let during = |channel: Channel| mean_over(&turning, channel, t0, t1) / mean_over(&straight, channel, t0, t1);
     let after = |channel: Channel| {
         let (mut num, mut den) = (0.0, 0.0);
         for r in turning.rows.iter().filter(|r| r.time_s >= 2000.0 && r.time_s < 3000.0) {
@@ -93,6 +90,45 @@ fn maneuver_error_ratios(lever_arm_compensation: bool) -> ((f64, f64), (f64, f64
     )
 }
 
+/// [`turn_error_ratios`] of the 9-DOF turn (`wind_estimation_maneuver`, 600–1500 s)
+/// against the straight `wind_estimation_drift`.
+fn maneuver_error_ratios(lever_arm_compensation: bool) -> ((f64, f64), (f64, f64)) {
+    let with = |name: &str| {
+        let mut sc = builtin(name);
+        sc.scenario.fsw.wind_estimation.lever_arm_compensation = lever_arm_compensation;
+        sc
+    };
+    turn_error_ratios(
+        &with("wind_estimation_drift"),
+        &with("wind_estimation_maneuver"),
+        (600.0, 1500.0),
+    )
+}
+
+#[test]
+fn point_mass_maneuver_raises_both_errors_and_they_recover() {
+    // The thesis' own set-up of §13.1.3.3: the point mass 3.9 with the 50° bank of 13.32
+    // from 500 s to 1500 s, against the same point mass flying straight. In the bank it
+    // descends faster at a higher airspeed (measured: V_a +13 %, γ_a −25° → −37°), so
+    // the predicted error 13.14 rises, and the real error with it; both recover after
+    // the turn (same altitude, same error).
+    let turning = builtin("wind_estimation_maneuver_point_mass");
+    assert_eq!(turning.scenario.plant.point_mass.bank_profile.len(), 2);
+    let mut straight = turning.clone();
+    straight.scenario.plant.point_mass.bank_profile.clear();
+    let ((real, pred), (real_after, pred_after)) = turn_error_ratios(&straight, &turning, (500.0, 700.0));
+    assert!(pred > 1.04, "predicted error ratio at the start of the turn {pred}");
+    assert!(real > 1.03, "real error ratio at the start of the turn {real}");
+    assert!(
+        (pred_after - 1.0).abs() < 0.02,
+        "predicted error ratio after the turn {pred_after}"
+    );
+    assert!(
+        (real_after - 1.0).abs() < 0.05,
+        "real error ratio after the turn {real_after}"
+    );
+}
+
 #[test]
 fn wind_estimate_during_the_maneuver_and_after_it() {
     // The thesis' point (13.22–13.24 with the fix's velocity of the joint C and the air
@@ -105,8 +141,10 @@ fn wind_estimate_during_the_maneuver_and_after_it() {
         "point mass: real error ratio after the turn {real_after}"
     );
     // The predicted error 13.14 knows only Va and γa: the thesis' point mass speeds up in
-    // its 50° bank, so its prediction rises too; our 9-DOF canopy at full deflection keeps
-    // its airspeed and steepens its glide, so 13.14 drops slightly during the turn.
+    // its 50° bank, so its prediction rises too (the test above); our 9-DOF canopy at full
+    // deflection speeds up even more (V_a +24 %) but in a near-vertical spiral dive
+    // (γ_a ≈ −84°), where the χ_a term Va²·σχ²·cos²γa of 13.14 vanishes, so 13.14 drops
+    // slightly during the turn.
     assert!((0.9..1.0).contains(&pred), "predicted error ratio in the turn {pred}");
     assert!(
         (pred_after - 1.0).abs() < 0.02,

@@ -29,6 +29,75 @@ pub struct PlantParams {
     pub attitude_actuator: crate::attitude::AttitudeActuatorParams,
     /// Payload camera geometry and pointing reference (thesis §12.3).
     pub camera: crate::camera::CameraParams,
+    /// Which equations of motion fly. Default `nine_dof`.
+    pub dynamics: Dynamics,
+    /// The point mass of `dynamics = "point_mass"` (thesis 3.9–3.10).
+    pub point_mass: PointMassParams,
+}
+
+/// Which equations of motion the plant integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    /// The 9-DOF canopy + payload model of ch. 9 (every scenario but the point-mass ones).
+    #[default]
+    NineDof,
+    /// The thesis' 3-DOF point mass in wind axes (3.9–3.10), which its ch. 13 wind
+    /// estimation campaigns fly: state V_a, γ_a, χ_a, the bank angle φ_a imposed by
+    /// `point_mass.bank_profile`, total C_L and C_D, no inertia, apparent mass or
+    /// buoyancy; the wind only advects the position (3.10). Body and wind axes coincide
+    /// (R_BW = I, §3.2.2): the attitude reported is [φ_a, γ_a, χ_a] for canopy and payload,
+    /// α = β = 0. Deflections, motors and attitude actuators have no effect.
+    PointMass,
+}
+
+/// Maximum number of steps in a point-mass bank profile.
+pub const MAX_BANK_STEPS: usize = 16;
+
+/// One step of the imposed bank history: from `start_time_s` on, φ_a = `bank_deg`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BankStep {
+    /// [s] time the step takes effect.
+    pub start_time_s: f64,
+    /// [deg] bank angle φ_a, positive right wing down (a right turn).
+    pub bank_deg: f64,
+}
+
+/// The 3-DOF point mass (thesis 3.9–3.10, coefficients of §5.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PointMassParams {
+    /// Total lift coefficient C_L (thesis §5.1 for the 3-DOF model: 0.5825). Range (0, 10].
+    pub lift_coefficient: f64,
+    /// Total drag coefficient C_D (thesis §5.1: 0.2783). Range (0, 10].
+    pub drag_coefficient: f64,
+    /// Imposed bank history φ_a(t) (thesis 13.32 is 0°, then 50° from 500 s to 1500 s, then
+    /// 0°): at most 16 steps, start times increasing, each |φ_a| < 90°. φ_a = 0 before the
+    /// first step.
+    pub bank_profile: Vec<BankStep>,
+}
+
+impl Default for PointMassParams {
+    fn default() -> Self {
+        Self {
+            lift_coefficient: 0.5825,
+            drag_coefficient: 0.2783,
+            bank_profile: Vec::new(),
+        }
+    }
+}
+
+impl PointMassParams {
+    /// [rad] imposed bank angle φ_a at `time_s`: the latest step that has started.
+    #[must_use]
+    pub fn bank_rad(&self, time_s: f64) -> f64 {
+        self.bank_profile
+            .iter()
+            .rev()
+            .find(|s| time_s >= s.start_time_s)
+            .map_or(0.0, |s| s.bank_deg.to_radians())
+    }
 }
 
 /// How the wind (drift and gust) acts on the vehicle.
@@ -731,6 +800,46 @@ impl PlantParams {
             pitch.abs() < core::f64::consts::FRAC_PI_2,
             "(-π/2, π/2)",
         )?;
+        self.point_mass.validate()
+    }
+}
+
+impl PointMassParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "plant.point_mass.lift_coefficient",
+            self.lift_coefficient,
+            in_open_closed(self.lift_coefficient, 0.0, 10.0),
+            "(0, 10]",
+        )?;
+        check(
+            "plant.point_mass.drag_coefficient",
+            self.drag_coefficient,
+            in_open_closed(self.drag_coefficient, 0.0, 10.0),
+            "(0, 10]",
+        )?;
+        check(
+            "plant.point_mass.bank_profile",
+            self.bank_profile.len() as f64,
+            self.bank_profile.len() <= MAX_BANK_STEPS,
+            "at most 16 steps",
+        )?;
+        let mut previous = f64::NEG_INFINITY;
+        for step in &self.bank_profile {
+            check(
+                "plant.point_mass.bank_profile.start_time_s",
+                step.start_time_s,
+                step.start_time_s >= 0.0 && step.start_time_s.is_finite() && step.start_time_s > previous,
+                "finite, ≥ 0 and increasing from step to step",
+            )?;
+            check(
+                "plant.point_mass.bank_profile.bank_deg",
+                step.bank_deg,
+                step.bank_deg.abs() < 90.0,
+                "(-90, 90)",
+            )?;
+            previous = step.start_time_s;
+        }
         Ok(())
     }
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuators::{line_tension, LineGeometry, LEFT, RIGHT};
 use crate::attitude::AttitudeActuatorKind;
 use crate::model::{Diagnostics, EvalInputs, Model, ModelError, State, STATE_LEN};
-use crate::params::{InitialState, ParamError, PlantParams};
+use crate::params::{Dynamics, InitialState, ParamError, PlantParams, WindApplication};
 use crate::wind::{drift_wind_ned, GustProcess};
 
 /// Independent random streams, one per noise source, so that switching one source on or
@@ -50,7 +50,7 @@ pub struct HeldInputs {
 
 /// Number of numbers an evaluation of the plant depends on: the state, the wind and its
 /// rate, the held δa, δs, supply voltages and payload torque.
-const EVAL_KEY_LEN: usize = STATE_LEN + 3 + 3 + 2 + 2 + 3;
+const EVAL_KEY_LEN: usize = STATE_LEN + 3 + 3 + 2 + 2 + 3 + 1;
 
 /// The derivative of the last evaluation at the end of a step, with everything it depended
 /// on. The next step's first RK4 stage evaluates the same function at the same state; when
@@ -65,6 +65,93 @@ struct StepEndEval {
 /// True if both keys hold the same numbers bit for bit (so −0 ≠ +0, and a NaN never matches).
 fn same_bits(a: &[f64; EVAL_KEY_LEN], b: &[f64; EVAL_KEY_LEN]) -> bool {
     a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() && !x.is_nan())
+}
+
+/// Wind axes of an air-relative velocity: x_w along it, y_w horizontal to its right,
+/// z_w = x_w × y_w (down for level flight), with γ_a and χ_a (thesis §2.2, 13.1).
+struct WindAxes {
+    speed_mps: f64,
+    gamma_rad: f64,
+    chi_rad: f64,
+    x_w: Vector3<f64>,
+    y_w: Vector3<f64>,
+    z_w: Vector3<f64>,
+}
+
+impl WindAxes {
+    fn new(v: &Vector3<f64>) -> Self {
+        let speed_mps = v.norm();
+        let horizontal = v.x.hypot(v.y);
+        let chi_rad = if horizontal > 0.0 { v.y.atan2(v.x) } else { 0.0 };
+        let gamma_rad = if speed_mps > 0.0 { (-v.z).atan2(horizontal) } else { 0.0 };
+        let (sg, cg) = gamma_rad.sin_cos();
+        let (sc, cc) = chi_rad.sin_cos();
+        Self {
+            speed_mps,
+            gamma_rad,
+            chi_rad,
+            x_w: Vector3::new(cg * cc, cg * sc, -sg),
+            y_w: Vector3::new(-sc, cc, 0.0),
+            z_w: Vector3::new(sg * cc, sg * sc, cg),
+        }
+    }
+}
+
+/// Mass of the point mass: payload plus canopy fabric ("the mass of the system", 3.9).
+fn point_mass_kg(p: &PlantParams) -> f64 {
+    p.geometry.payload_mass_kg + p.geometry.areal_density_kg_m2 * p.geometry.canopy_area_m2
+}
+
+/// [m/s²] NED acceleration of the point mass's air-relative velocity at bank `bank_rad`,
+/// and the density: 3.9 in vector form, a = −(D/m)·x_w + (L/m)(sin φ_a·y_w −
+/// cos φ_a·z_w) + g·down, whose components along x_w, −z_w and y_w are 3.9's V̇_a,
+/// V_a·γ̇_a and V_a·cos γ_a·χ̇_a (checked in the tests).
+fn point_mass_acceleration(p: &PlantParams, bank_rad: f64, x: &State, axes: &WindAxes) -> (Vector3<f64>, f64) {
+    let rho = crate::environment::density_kg_m3(&p.environment, x.altitude_m());
+    let gravity = Vector3::new(0.0, 0.0, p.environment.gravity_mps2);
+    if axes.speed_mps <= 0.0 {
+        return (gravity, rho);
+    }
+    let m = point_mass_kg(p);
+    let q_s = 0.5 * rho * axes.speed_mps * axes.speed_mps * p.geometry.canopy_area_m2;
+    let lift = q_s * p.point_mass.lift_coefficient;
+    let drag = q_s * p.point_mass.drag_coefficient;
+    let (s_phi, c_phi) = bank_rad.sin_cos();
+    let a = axes.x_w * (-drag / m) + (axes.y_w * s_phi - axes.z_w * c_phi) * (lift / m) + gravity;
+    (a, rho)
+}
+
+/// The attitude a point-mass state reports at bank `phi`: body = wind axes (R_BW = I,
+/// §3.2.2), so the Euler angles are [φ_a, γ_a, χ_a] and the body rates follow from γ̇_a,
+/// χ̇_a (φ_a is held between the profile's steps) by the Euler kinematics, for canopy and
+/// payload alike.
+fn with_point_mass_attitude(p: &PlantParams, phi: f64, mut x: State) -> State {
+    let axes = WindAxes::new(&x.velocity_ned_mps);
+    let (a, _) = point_mass_acceleration(p, phi, &x, &axes);
+    let (gamma_dot, chi_dot) = if axes.speed_mps > 0.0 {
+        let c_gamma = axes.gamma_rad.cos();
+        let chi_dot = if c_gamma.abs() > 1e-9 {
+            a.dot(&axes.y_w) / (axes.speed_mps * c_gamma)
+        } else {
+            0.0
+        };
+        (-a.dot(&axes.z_w) / axes.speed_mps, chi_dot)
+    } else {
+        (0.0, 0.0)
+    };
+    let (s_phi, c_phi) = phi.sin_cos();
+    let (s_th, c_th) = axes.gamma_rad.sin_cos();
+    let euler = Vector3::new(phi, axes.gamma_rad, axes.chi_rad);
+    let omega = Vector3::new(
+        -chi_dot * s_th,
+        gamma_dot * c_phi + chi_dot * c_th * s_phi,
+        -gamma_dot * s_phi + chi_dot * c_th * c_phi,
+    );
+    x.euler_canopy_rad = euler;
+    x.euler_payload_rad = euler;
+    x.omega_canopy_body_radps = omega;
+    x.omega_payload_body_radps = omega;
+    x
 }
 
 /// The interpolated instant at which the altitude of C reaches 0.
@@ -216,6 +303,9 @@ pub struct Plant {
     payload_rate_peak_radps: Vector3<f64>,
     /// The evaluation at the end of the last step, for the next step's first stage.
     step_end_eval: Option<StepEndEval>,
+    /// [rad] bank angle φ_a of the point mass, held over a step: the profile's value at
+    /// the step's start (like every input); zero for the 9-DOF model.
+    point_mass_bank_rad: f64,
 }
 
 impl Plant {
@@ -274,7 +364,12 @@ impl Plant {
             payload_control_torque_nm: Vector3::zeros(),
             payload_rate_peak_radps: Vector3::zeros(),
             step_end_eval: None,
+            point_mass_bank_rad: params.point_mass.bank_rad(0.0),
         };
+        if params.dynamics == Dynamics::PointMass {
+            // The point mass starts in the wind axes of its initial velocity.
+            plant.state = with_point_mass_attitude(params, plant.point_mass_bank_rad, plant.state);
+        }
         plant.gust.prepare(0.0, dt_s, initial.altitude_m);
         let (_, diag) = plant.eval(0.0, &plant.state.clone())?;
         plant.last_diag = diag;
@@ -421,11 +516,46 @@ impl Plant {
     /// the wind is advective).
     #[must_use]
     pub fn ground_velocity_ned_mps(&self) -> Vector3<f64> {
-        if self.model.params().wind_application == crate::params::WindApplication::Advective {
+        if self.advective() {
             self.state.velocity_ned_mps + self.last_wind_ned_mps
         } else {
             self.state.velocity_ned_mps
         }
+    }
+
+    /// The wind only advects the position: `wind_application = "advective"`, and always for
+    /// the point mass (3.10).
+    fn advective(&self) -> bool {
+        let p = self.model.params();
+        p.wind_application == WindApplication::Advective || p.dynamics == Dynamics::PointMass
+    }
+
+    /// The point mass (3.9–3.10): position advected by the wind, velocity from 3.9, the
+    /// rest of the state constant (its attitude is set after each step).
+    fn point_mass_eval(&self, x: &State, wind: Vector3<f64>) -> (SVector<f64, STATE_LEN>, Diagnostics) {
+        let p = self.model.params();
+        let axes = WindAxes::new(&x.velocity_ned_mps);
+        let (a, rho) = point_mass_acceleration(p, self.point_mass_bank_rad, x, &axes);
+        let mut dx = SVector::<f64, STATE_LEN>::zeros();
+        let r_pos = p.environment.planet_radius_m + x.altitude_m();
+        let v = x.velocity_ned_mps + wind;
+        dx[0] = v.x;
+        dx[1] = v.y;
+        dx[2] = v.z;
+        dx[3] = v.x / r_pos;
+        dx[4] = v.y / (r_pos * x.latitude_rad.cos());
+        dx[5] = a.x;
+        dx[6] = a.y;
+        dx[7] = a.z;
+        let diag = Diagnostics {
+            density_kg_m3: rho,
+            airspeed_canopy_mps: axes.speed_mps,
+            airspeed_payload_mps: axes.speed_mps,
+            air_velocity_canopy_ned_mps: x.velocity_ned_mps,
+            acceleration_ned_mps2: a,
+            ..Diagnostics::default()
+        };
+        (dx, diag)
     }
 
     fn wind_at(&self, t: f64, x: &State) -> (Vector3<f64>, Vector3<f64>) {
@@ -459,6 +589,7 @@ impl Plant {
             self.payload_control_torque_nm.x,
             self.payload_control_torque_nm.y,
             self.payload_control_torque_nm.z,
+            self.point_mass_bank_rad,
         ];
         key[STATE_LEN..].copy_from_slice(&rest);
         key
@@ -472,6 +603,9 @@ impl Plant {
         wind_rate: Vector3<f64>,
     ) -> Result<(SVector<f64, STATE_LEN>, Diagnostics), PlantError> {
         let p = self.model.params();
+        if p.dynamics == Dynamics::PointMass {
+            return Ok(self.point_mass_eval(x, wind));
+        }
         let act = &p.actuators;
         let deflection = [
             act.effective_deflection_m(x.pulley_angle_rad[LEFT]),
@@ -483,7 +617,7 @@ impl Plant {
             // Eq. 3.12: δa = δr − δl (see actuators.rs on 11.1–11.2).
             (deflection[RIGHT] - deflection[LEFT], 0.0)
         };
-        let advective = p.wind_application == crate::params::WindApplication::Advective;
+        let advective = p.wind_application == WindApplication::Advective;
         let inputs = if advective {
             EvalInputs {
                 delta_a_m,
@@ -566,14 +700,21 @@ impl Plant {
         let t0 = self.time_s;
         self.gust.prepare(t0, h, self.state.altitude_m());
         let x0 = self.state;
-        let x1 = self.rk4(t0, &x0, h)?;
+        let point_mass = self.model.params().dynamics == Dynamics::PointMass;
+        if point_mass {
+            self.point_mass_bank_rad = self.model.params().point_mass.bank_rad(t0);
+        }
+        let mut x1 = self.rk4(t0, &x0, h)?;
         if !x1.to_vector().iter().all(|v| v.is_finite()) {
             return Err(PlantError::NonFinite { time_s: t0 + h });
         }
         self.steps += 1;
         let t1 = (self.steps as f64) * h;
         if x1.altitude_m() <= 0.0 && x0.altitude_m() > 0.0 {
-            let (tau, x_td) = self.touchdown_within(t0, &x0, &x1, h)?;
+            let (tau, mut x_td) = self.touchdown_within(t0, &x0, &x1, h)?;
+            if point_mass {
+                x_td = with_point_mass_attitude(self.model.params(), self.point_mass_bank_rad, x_td);
+            }
             let (_, diag) = self.eval(t0 + tau, &x_td)?;
             self.touchdown = Some(Touchdown {
                 time_s: t0 + tau,
@@ -587,6 +728,12 @@ impl Plant {
             self.payload_control_torque_nm = self.realised_payload_torque(&x_td);
             self.hold_peaks();
             return Ok(true);
+        }
+        if point_mass {
+            // The next step's bank, which the step-end evaluation below (the next step's
+            // first stage) and the reported attitude use.
+            self.point_mass_bank_rad = self.model.params().point_mass.bank_rad(t1);
+            x1 = with_point_mass_attitude(self.model.params(), self.point_mass_bank_rad, x1);
         }
         self.state = x1;
         self.time_s = t1;
@@ -691,6 +838,142 @@ impl Plant {
 mod tests {
     use super::*;
     use crate::attitude::AttitudeActuatorKind;
+
+    /// Point-mass parameters with `bank_profile` and no wind.
+    fn point_mass_params(bank_profile: &[(f64, f64)]) -> PlantParams {
+        let mut p = PlantParams {
+            dynamics: Dynamics::PointMass,
+            wind_application: WindApplication::Advective,
+            ..PlantParams::default()
+        };
+        p.actuators.ideal_actuators = true;
+        p.point_mass.bank_profile = bank_profile
+            .iter()
+            .map(|&(start_time_s, bank_deg)| crate::params::BankStep { start_time_s, bank_deg })
+            .collect();
+        p
+    }
+
+    fn fly_point_mass(p: &PlantParams, dt_s: f64, until_s: f64) -> Plant {
+        let mut plant = Plant::new(p, &InitialState::default(), 1, dt_s).unwrap();
+        while plant.time_s() < until_s - 0.5 * dt_s {
+            assert!(!plant.step().unwrap());
+        }
+        plant
+    }
+
+    #[test]
+    fn point_mass_acceleration_is_eq_3_9() {
+        let p = point_mass_params(&[(0.0, 35.0)]);
+        let m = point_mass_kg(&p);
+        let g = p.environment.gravity_mps2;
+        for (speed, gamma_deg, chi_deg) in [(18.0, -25.0, 30.0), (12.0, -40.0, -120.0), (25.0, 10.0, 170.0)] {
+            let (gamma, chi) = (f64::to_radians(gamma_deg), f64::to_radians(chi_deg));
+            let v = Vector3::new(gamma.cos() * chi.cos(), gamma.cos() * chi.sin(), -gamma.sin()) * speed;
+            let mut x = fly_point_mass(&p, 0.01, 0.0).state;
+            x.velocity_ned_mps = v;
+            let axes = WindAxes::new(&v);
+            assert!((axes.gamma_rad - gamma).abs() < 1e-12 && (axes.chi_rad - chi).abs() < 1e-12);
+            let (a, rho) = point_mass_acceleration(&p, 35f64.to_radians(), &x, &axes);
+            let q_s = 0.5 * rho * speed * speed * p.geometry.canopy_area_m2;
+            let (lift, drag) = (q_s * 0.5825, q_s * 0.2783);
+            let phi = 35f64.to_radians();
+            // 3.9 as printed.
+            let v_dot = -(drag + m * g * gamma.sin()) / m;
+            let gamma_dot = (lift * phi.cos() - m * g * gamma.cos()) / (m * speed);
+            let chi_dot = lift * phi.sin() / (m * speed * gamma.cos());
+            assert!((a.dot(&axes.x_w) - v_dot).abs() < 1e-12);
+            assert!((-a.dot(&axes.z_w) / speed - gamma_dot).abs() < 1e-12);
+            assert!((a.dot(&axes.y_w) / (speed * gamma.cos()) - chi_dot).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn point_mass_glides_at_its_steady_state_and_reports_wind_axes() {
+        let p = point_mass_params(&[]);
+        let plant = fly_point_mass(&p, 0.01, 600.0);
+        let x = plant.state();
+        let axes = WindAxes::new(&x.velocity_ned_mps);
+        // Steady glide of 3.9: tan γ = −C_D/C_L and L = m·g·cos γ.
+        let gamma_ss = -(0.2783f64 / 0.5825).atan();
+        let rho = crate::environment::density_kg_m3(&p.environment, x.altitude_m());
+        let speed_ss = (2.0 * point_mass_kg(&p) * p.environment.gravity_mps2 * gamma_ss.cos()
+            / (rho * p.geometry.canopy_area_m2 * 0.5825))
+            .sqrt();
+        assert!(
+            (axes.gamma_rad - gamma_ss).abs() < 0.5f64.to_radians(),
+            "γ {}",
+            axes.gamma_rad.to_degrees()
+        );
+        assert!(
+            (axes.speed_mps / speed_ss - 1.0).abs() < 0.01,
+            "V {} vs {speed_ss}",
+            axes.speed_mps
+        );
+        // Body = wind axes, α = β = 0, no turn.
+        assert_eq!(x.euler_canopy_rad, Vector3::new(0.0, axes.gamma_rad, axes.chi_rad));
+        assert_eq!(x.euler_payload_rad, x.euler_canopy_rad);
+        assert!(x.omega_canopy_body_radps.norm() < 1e-3);
+        assert_eq!(plant.diagnostics().alpha_rad, 0.0);
+        assert!(x.position_ned_m.y.abs() < 1e-9);
+    }
+
+    #[test]
+    fn point_mass_descent_matches_an_independent_integration_of_3_9() {
+        // A separate RK4 integration of 3.9 in (x, h, V_a, γ_a) with Δt = 0.05 s (Python,
+        // same mass, area, C_L, C_D, density and g, from [10, 0, 3] m/s at 40 km) lands
+        // after 8261.55 s, 83.7092 km downrange, at 3.0303 m/s down and 6.3486 m/s along.
+        let p = point_mass_params(&[]);
+        let mut plant = Plant::new(&p, &InitialState::default(), 1, 0.005).unwrap();
+        while !plant.step().unwrap() {}
+        let td = plant.touchdown().unwrap();
+        let v = td.state.velocity_ned_mps;
+        assert!((td.time_s - 8261.55).abs() < 0.5, "descent {} s", td.time_s);
+        assert!(
+            (td.state.position_ned_m.x - 83_709.2).abs() < 5.0,
+            "range {}",
+            td.state.position_ned_m.x
+        );
+        assert!(
+            (v.z - 3.0303).abs() < 1e-3 && (v.x - 6.3486).abs() < 1e-3,
+            "touchdown {v:?}"
+        );
+    }
+
+    #[test]
+    fn point_mass_bank_turns_mirror_and_converge_when_the_step_halves() {
+        let right = fly_point_mass(&point_mass_params(&[(100.0, 50.0), (300.0, 0.0)]), 0.01, 400.0);
+        let left = fly_point_mass(&point_mass_params(&[(100.0, -50.0), (300.0, 0.0)]), 0.01, 400.0);
+        let (r, l) = (right.state(), left.state());
+        assert!(
+            r.position_ned_m.y > 100.0,
+            "a right bank turns right: east {}",
+            r.position_ned_m.y
+        );
+        assert!((r.position_ned_m.y + l.position_ned_m.y).abs() < 1e-9);
+        assert!((r.position_ned_m.x - l.position_ned_m.x).abs() < 1e-9);
+        assert!((r.position_ned_m.z - l.position_ned_m.z).abs() < 1e-9);
+        // In the bank: χ̇ of 3.9 is reported as the yaw rate, and the point mass descends
+        // faster than straight (the rise of the ch. 13 predicted error comes from this).
+        let mid = fly_point_mass(&point_mass_params(&[(100.0, 50.0)]), 0.01, 200.0);
+        let straight = fly_point_mass(&point_mass_params(&[]), 0.01, 200.0);
+        let x = mid.state();
+        assert_eq!(x.euler_canopy_rad.x, 50f64.to_radians());
+        let axes = WindAxes::new(&x.velocity_ned_mps);
+        let rho = mid.diagnostics().density_kg_m3;
+        let lift = 0.5 * rho * axes.speed_mps.powi(2) * mid.model().params().geometry.canopy_area_m2 * 0.5825;
+        let chi_dot = lift * 50f64.to_radians().sin()
+            / (point_mass_kg(mid.model().params()) * axes.speed_mps * axes.gamma_rad.cos());
+        let psi_dot = crate::model::euler_rates(&x.euler_canopy_rad, &x.omega_canopy_body_radps).z;
+        assert!((psi_dot / chi_dot - 1.0).abs() < 1e-9, "ψ̇ {psi_dot} vs χ̇ {chi_dot}");
+        let straight_axes = WindAxes::new(&straight.state().velocity_ned_mps);
+        assert!(axes.speed_mps > 1.1 * straight_axes.speed_mps);
+        assert!(axes.gamma_rad < straight_axes.gamma_rad - 5f64.to_radians());
+        // Halving the step changes the turned trajectory by less than a millimetre.
+        let half = fly_point_mass(&point_mass_params(&[(100.0, 50.0), (300.0, 0.0)]), 0.005, 400.0);
+        let d = (half.state().position_ned_m - r.position_ned_m).norm();
+        assert!(d < 1e-3, "step halving moved the point by {d} m");
+    }
 
     /// Fly 3000 plant steps in gusts and drift wind with an ideal payload torque, each held
     /// input (both voltages, δa, δs, each torque axis) changing on its own at random steps;

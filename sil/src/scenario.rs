@@ -9,7 +9,8 @@
 //! description = "…"          # required, one line
 //! thesis_reference = "§9.2"  # optional
 //! [initial]                  # plant::InitialState, every key optional (thesis defaults)
-//! [plant]                    # plant::PlantParams, every key optional (thesis defaults)
+//! [plant]                    # plant::PlantParams, every key optional (thesis defaults);
+//!                            # `dynamics = "point_mass"` flies the 3-DOF point mass (3.9)
 //! [fsw]                      # FswSection = fsw::FswConfig, every key optional
 //! [stop]                     # StopRule, every key optional
 //! [[dispersion]]             # optional, repeated: Monte Carlo dispersions (crate::dispersion)
@@ -177,6 +178,7 @@ impl Scenario {
             });
         }
         self.stop.validate()?;
+        self.validate_point_mass()?;
         // The fsw's attitude law commands the actuator the plant flies (or is off).
         use fsw::attitude::AttitudeActuator as Law;
         use plant::attitude::AttitudeActuatorKind as Kind;
@@ -205,6 +207,69 @@ impl Scenario {
                     name(plant_kind)
                 ),
             ));
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// The point mass (3.9–3.10) has no lines, no payload and no lever arm, and takes the
+    /// wind through its position only: the keys that would silently do nothing, or
+    /// mislead the fsw, must say so.
+    fn validate_point_mass(&self) -> Result<(), Violation> {
+        if self.plant.dynamics != plant::params::Dynamics::PointMass {
+            if !self.plant.point_mass.bank_profile.is_empty() {
+                return Err(Violation {
+                    key: "plant.point_mass.bank_profile".to_owned(),
+                    value: format!("{} steps", self.plant.point_mass.bank_profile.len()),
+                    expected: "no steps with the 9-DOF model (it turns by δa): set `[plant] dynamics = \"point_mass\"` or remove the profile".to_owned(),
+                    numeric_value: None,
+                });
+            }
+            return Ok(());
+        }
+        let refuse = |key: &str, value: &str, expected: &str| {
+            Err(Violation {
+                key: key.to_owned(),
+                value: value.to_owned(),
+                expected: format!("{expected} with `[plant] dynamics = \"point_mass\"`"),
+                numeric_value: None,
+            })
+        };
+        if self.plant.wind_application != plant::params::WindApplication::Advective {
+            return refuse(
+                "plant.wind_application",
+                "\"aerodynamic\"",
+                "\"advective\" (the point mass takes the wind through its position only, 3.10)",
+            );
+        }
+        if !self.plant.actuators.ideal_actuators {
+            return refuse(
+                "plant.actuators.ideal_actuators",
+                "false",
+                "true (the point mass has no lines: it turns by `[plant.point_mass] bank_profile`)",
+            );
+        }
+        if self.plant.attitude_actuator.kind != plant::attitude::AttitudeActuatorKind::None {
+            return refuse(
+                "plant.attitude_actuator.kind",
+                "an actuator",
+                "\"none\" (the point mass has no payload to point)",
+            );
+        }
+        if self.fsw.guidance.mode != fsw::guidance::GuidanceMode::Ballistic {
+            return refuse(
+                "fsw.guidance.mode",
+                "a steering mode",
+                "\"ballistic\" (δa does not steer the point mass; its bank is imposed)",
+            );
+        }
+        if self.fsw.wind_estimation.lever_arm_compensation {
+            return refuse(
+                "fsw.wind_estimation.lever_arm_compensation",
+                "true",
+                "false (a point has no lever arm C → P)",
+            );
         }
         Ok(())
     }

@@ -316,3 +316,57 @@ fn an_attitude_law_for_another_actuator_than_the_plants_is_refused() {
     ));
     assert!(scenario::load(path.to_str().unwrap()).is_ok());
 }
+
+#[test]
+fn point_mass_keys_that_would_do_nothing_are_refused_at_their_line() {
+    const PM: &str = "[plant]\ndynamics = \"point_mass\"\nwind_application = \"advective\"\n\n[plant.actuators]\nideal_actuators = true\n\n[fsw.wind_estimation]\nlever_arm_compensation = false\n";
+    let (_dir, path) = file(&format!("{HEAD}{PM}"));
+    assert!(scenario::load(path.to_str().unwrap()).is_ok());
+    // Each line that contradicts the point mass is named, with the fix.
+    for (from, to, key, line) in [
+        (
+            "wind_application = \"advective\"",
+            "wind_application = \"aerodynamic\"",
+            "plant.wind_application",
+            6,
+        ),
+        (
+            "ideal_actuators = true",
+            "ideal_actuators = false",
+            "plant.actuators.ideal_actuators",
+            9,
+        ),
+        (
+            "lever_arm_compensation = false",
+            "lever_arm_compensation = true",
+            "fsw.wind_estimation.lever_arm_compensation",
+            12,
+        ),
+    ] {
+        let (_, msg, path) = load_err(&format!("{HEAD}{}", PM.replace(from, to)));
+        assert!(
+            msg.contains(&format!("{}:{line}:", path.display()))
+                && msg.contains(key)
+                && msg.contains("with `[plant] dynamics = \"point_mass\"`"),
+            "{msg}"
+        );
+    }
+    let (_, msg, _) = load_err(&format!("{HEAD}{PM}\n[fsw.guidance]\nmode = \"constant_deflection\"\n"));
+    assert!(
+        msg.contains("fsw.guidance.mode") && msg.contains("\"ballistic\""),
+        "{msg}"
+    );
+    // A bank history on the 9-DOF model would do nothing.
+    let (_, msg, _) = load_err(&format!(
+        "{HEAD}[plant.point_mass]\nbank_profile = [{{ start_time_s = 10.0, bank_deg = 20.0 }}]\n"
+    ));
+    assert!(
+        msg.contains("plant.point_mass.bank_profile") && msg.contains("with the 9-DOF model"),
+        "{msg}"
+    );
+    // Bank steps must increase in time and stay below 90°.
+    let (_, msg, _) = load_err(&format!(
+        "{HEAD}{PM}\n[plant.point_mass]\nbank_profile = [{{ start_time_s = 10.0, bank_deg = 20.0 }}, {{ start_time_s = 5.0, bank_deg = 0.0 }}]\n"
+    ));
+    assert!(msg.contains("start_time_s") && msg.contains("increasing"), "{msg}");
+}
