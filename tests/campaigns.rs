@@ -1,5 +1,5 @@
 //! The thesis' 500-run Monte Carlo campaigns of §13.1.3 (wind estimation in drift and gust
-//! wind), asserted on their aggregates. They take ≈ 18–20 min each on 2 cores, so they are
+//! wind, and during the maneuver of §13.1.3.3), asserted on their aggregates and curves. They take ≈ 18–20 min each on 2 cores, so they are
 //! `#[ignore]`d in `make test`; run them with `make test-campaigns` (or
 //! `cargo test --release -p system-tests --test campaigns -- --ignored --nocapture`).
 
@@ -22,6 +22,36 @@ fn campaign(name: &str, dir: &Path) -> (serde_json::Value, String) {
     let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
     let agg = system_tests::campaign(&builtin(name), 0, runs(), jobs, dir, true);
     (agg, std::fs::read_to_string(dir.join("curves.csv")).unwrap())
+}
+
+/// Column `name` of curves.csv, as (time [s], value) rows.
+fn curve(curves: &str, name: &str) -> Vec<(f64, f64)> {
+    let mut lines = curves.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let (t, c) = (col("time_s"), col(name));
+    lines
+        .map(|line| {
+            let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            (f[t], f[c])
+        })
+        .collect()
+}
+
+/// Mean of a curve over [t0, t1).
+fn curve_mean(curve: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
+    let v: Vec<f64> = curve
+        .iter()
+        .filter(|(t, v)| *t >= t0 && *t < t1 && v.is_finite())
+        .map(|(_, v)| *v)
+        .collect();
+    assert!(!v.is_empty(), "no curve samples in [{t0}, {t1})");
+    v.iter().sum::<f64>() / v.len() as f64
 }
 
 /// Share of the per-second samples where the mean error curve lies below the mean
@@ -50,13 +80,19 @@ fn share_below_prediction(curves: &str) -> f64 {
 
 /// §13.1.3: mean error 0.3–0.6 m/s and below the predicted error 13.14 (on average and
 /// along the curve), largest error of any run < 2.5 m/s (thesis 1.6–1.8).
-fn check_wind_campaign(name: &str) -> serde_json::Value {
+fn check_wind_campaign(name: &str) -> (serde_json::Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let (agg, curves) = campaign(name, dir.path());
-    let mean = stat(&agg, "wind_error_mean_mps", "mean");
-    let predicted = stat(&agg, "wind_error_predicted_mean_mps", "mean");
-    let largest = stat(&agg, "wind_error_max_mps", "max");
-    let below = share_below_prediction(&curves);
+    assert_wind_campaign(name, &agg, &curves);
+    (agg, curves)
+}
+
+/// The checks of [`check_wind_campaign`] on a campaign already flown.
+fn assert_wind_campaign(name: &str, agg: &serde_json::Value, curves: &str) {
+    let mean = stat(agg, "wind_error_mean_mps", "mean");
+    let predicted = stat(agg, "wind_error_predicted_mean_mps", "mean");
+    let largest = stat(agg, "wind_error_max_mps", "max");
+    let below = share_below_prediction(curves);
     eprintln!("{name}: mean {mean:.3} m/s, predicted {predicted:.3} m/s, largest {largest:.2} m/s, curve below the prediction {:.1} % of the time", below * 100.0);
     assert!((0.3..=0.6).contains(&mean), "{name}: mean error {mean}");
     assert!(mean < predicted, "{name}: mean {mean} ≥ predicted {predicted}");
@@ -65,13 +101,12 @@ fn check_wind_campaign(name: &str) -> serde_json::Value {
         "{name}: the mean curve is below the prediction {below} of the time"
     );
     assert!(largest < 2.5, "{name}: largest error {largest}");
-    agg
 }
 
 #[test]
 #[ignore = "500 runs, ≈ 20 min on 2 cores: make test-campaigns"]
 fn wind_estimation_in_drift_wind_over_500_runs_matches_13_1_3_1() {
-    let agg = check_wind_campaign("wind_estimation_drift");
+    let (agg, _) = check_wind_campaign("wind_estimation_drift");
     // The navigation filter is consistent over the campaign too.
     let inside = stat(&agg, "nav_nees_inside_95_fraction", "mean");
     assert!(inside >= 0.9, "NEES inside its 95 % band {inside}");
@@ -81,4 +116,25 @@ fn wind_estimation_in_drift_wind_over_500_runs_matches_13_1_3_1() {
 #[ignore = "500 runs, ≈ 18 min on 2 cores: make test-campaigns"]
 fn wind_estimation_in_gust_wind_over_500_runs_matches_13_1_3_2() {
     check_wind_campaign("wind_estimation_gust");
+}
+
+#[test]
+#[ignore = "500 runs, ≈ 20 min on 2 cores: make test-campaigns"]
+fn wind_estimation_during_the_maneuver_over_500_runs_rises_and_recovers_as_13_1_3_3() {
+    // The thesis' set-up: the point mass 3.9 with the 50° bank of 13.32 from 500 s to
+    // 1500 s (Fig. 13.9). The mean error curve and the mean predicted error 13.14 both
+    // step up when the bank starts (the point mass speeds up and steepens) and back down
+    // when it ends.
+    let name = "wind_estimation_maneuver_point_mass";
+    let dir = tempfile::tempdir().unwrap();
+    let (agg, curves) = campaign(name, dir.path());
+    for name in ["wind_error_mps_mean", "wind_error_predicted_mps_mean"] {
+        let c = curve(&curves, name);
+        let rise = curve_mean(&c, 505.0, 600.0) / curve_mean(&c, 400.0, 495.0);
+        let recovery = curve_mean(&c, 1505.0, 1600.0) / curve_mean(&c, 1400.0, 1495.0);
+        eprintln!("{name}: ×{rise:.3} when the bank starts, ×{recovery:.3} when it ends");
+        assert!(rise > 1.03, "{name}: ×{rise} when the bank starts");
+        assert!(recovery < 0.97, "{name}: ×{recovery} when the bank ends");
+    }
+    assert_wind_campaign(name, &agg, &curves);
 }
