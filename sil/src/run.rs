@@ -19,7 +19,7 @@
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::thread;
 use std::time::Instant;
 
@@ -256,25 +256,143 @@ fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWri
     Ok(writer)
 }
 
-/// Receive after a bounded poll that yields the core between tries, then block. In
-/// lockstep the other side answers within microseconds, and parking/unparking a thread
-/// every tick costs more than the tick's work, while busy-spinning would take the core
-/// the recorder needs. Polling only changes *when* a message is taken, never *which*, so
-/// the run stays deterministic.
-fn recv_spin<T>(rx: &Receiver<T>) -> Result<T, crossbeam_channel::RecvError> {
-    for _ in 0..POLL_TRIES {
-        match rx.try_recv() {
-            Ok(v) => return Ok(v),
-            Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
-            Err(crossbeam_channel::TryRecvError::Empty) => thread::yield_now(),
-        }
-    }
-    rx.recv()
+/// One direction of the lockstep: a crossbeam channel of frames, and the receiving
+/// thread's handle so that the sender can wake it.
+///
+/// In lockstep the other side usually answers within microseconds, and parking a thread
+/// every tick costs more than the tick's work. So the receiver first spins on the channel
+/// (the budget halves when it misses, and is probed again at its maximum every
+/// [`SPIN_PROBE_RECEIVES`] receives), then polls yielding the core, so that our recorder
+/// thread can run, and finally parks until the sender's unpark. A yield can also hand the
+/// core to another program's thread for a whole scheduler slice: polling that way made
+/// 100 s of `blast_of_wind` take 15–83 s beside a campaign, and minutes beside a `nice`
+/// one. So when a wait sees two long yields (the recorder takes one at most), the
+/// receiver stops yielding for [`UNYIELDING_RECEIVES`] receives (measured beside a
+/// 2-job campaign: 300 s in 0.4–0.9 s). Spinning, yielding and parking only change *when*
+/// a frame is taken, never *which*: the run stays deterministic (the clock read here
+/// decides nothing else).
+fn lockstep_channel() -> (LockstepSender, LockstepReceiver) {
+    let (tx, rx) = bounded::<Vec<u8>>(1);
+    let wake = Arc::new(OnceLock::new());
+    (
+        LockstepSender {
+            tx: Some(tx),
+            wake: Arc::clone(&wake),
+        },
+        LockstepReceiver {
+            rx,
+            wake,
+            spin_budget: SPIN_MAX,
+            receives: 0,
+            unyielding_receives: 0,
+        },
+    )
 }
 
-/// Polls before [`recv_spin`] blocks (measured: 2 000 polls gave the fastest lockstep on
-/// two cores, with or without the recorder thread).
-const POLL_TRIES: u32 = 2_000;
+/// The sending end of [`lockstep_channel`].
+struct LockstepSender {
+    /// `None` only while dropping.
+    tx: Option<Sender<Vec<u8>>>,
+    wake: Arc<OnceLock<thread::Thread>>,
+}
+
+impl LockstepSender {
+    /// Send a frame and wake the receiver (cheap when it is not parked).
+    fn send(&self, bytes: Vec<u8>) -> Result<(), ()> {
+        let tx = self.tx.as_ref().ok_or(())?;
+        tx.send(bytes).map_err(|_| ())?;
+        if let Some(t) = self.wake.get() {
+            t.unpark();
+        }
+        Ok(())
+    }
+}
+
+impl Drop for LockstepSender {
+    /// Disconnect first, then wake the receiver, so that it sees the disconnection.
+    fn drop(&mut self) {
+        drop(self.tx.take());
+        if let Some(t) = self.wake.get() {
+            t.unpark();
+        }
+    }
+}
+
+/// The receiving end of [`lockstep_channel`].
+struct LockstepReceiver {
+    rx: Receiver<Vec<u8>>,
+    wake: Arc<OnceLock<thread::Thread>>,
+    spin_budget: u32,
+    receives: u32,
+    /// Receives left that do not yield, since a yield ran another program's thread.
+    unyielding_receives: u32,
+}
+
+impl LockstepReceiver {
+    /// The next frame; `Err` once the sender is gone and the channel empty.
+    fn recv(&mut self) -> Result<Vec<u8>, crossbeam_channel::RecvError> {
+        // Registered before the first look at the channel: a frame sent before this is
+        // seen by the look, one sent after it comes with an unpark.
+        self.wake.get_or_init(thread::current);
+        self.receives = self.receives.wrapping_add(1);
+        if self.receives.is_multiple_of(SPIN_PROBE_RECEIVES) {
+            self.spin_budget = SPIN_MAX;
+        }
+        self.unyielding_receives = self.unyielding_receives.saturating_sub(1);
+        let mut spins = 0;
+        let mut yields = 0;
+        let mut long_yields = 0;
+        loop {
+            match self.rx.try_recv() {
+                Ok(v) => return Ok(v),
+                Err(crossbeam_channel::TryRecvError::Disconnected) => return Err(crossbeam_channel::RecvError),
+                Err(crossbeam_channel::TryRecvError::Empty) => {}
+            }
+            if spins < self.spin_budget {
+                spins += 1;
+                std::hint::spin_loop();
+                continue;
+            }
+            if spins == self.spin_budget {
+                // Missed: spin less next time.
+                self.spin_budget = (self.spin_budget / 2).max(SPIN_MIN);
+                spins += 1;
+            }
+            if self.unyielding_receives == 0 && yields < YIELD_MAX {
+                // Let our own recorder thread run while we wait, unless that hands the
+                // core to another program's thread for a whole slice.
+                yields += 1;
+                let before = Instant::now();
+                thread::yield_now();
+                if before.elapsed() > YIELD_CONTENDED {
+                    // Our recorder writes a batch in one go and then sleeps, so a second
+                    // long yield while waiting for the same frame was another program's.
+                    long_yields += 1;
+                    if long_yields >= 2 {
+                        self.unyielding_receives = UNYIELDING_RECEIVES;
+                    }
+                }
+                continue;
+            }
+            thread::park();
+        }
+    }
+}
+
+/// Largest spin budget of [`LockstepReceiver`] (polls, ≈ 10–20 ns each): it must cover a
+/// plant tick with its recording, for the fsw side.
+const SPIN_MAX: u32 = 1_000;
+/// Yields while waiting for one frame before parking (measured: 2 000 gave the fastest
+/// lockstep with the recorder on two cores).
+const YIELD_MAX: u32 = 2_000;
+/// A yield that took longer than this ran another program's thread.
+const YIELD_CONTENDED: std::time::Duration = std::time::Duration::from_micros(500);
+/// Receives without yields after a contended yield (100 s of flight at the 100 Hz tick).
+const UNYIELDING_RECEIVES: u32 = 10_000;
+/// Smallest spin budget of [`LockstepReceiver`].
+const SPIN_MIN: u32 = 16;
+/// Receives between two probes of the full spin budget.
+const SPIN_PROBE_RECEIVES: u32 = 256;
 
 /// How one fsw tick is flown: one exchange per tick, or, with the fast payload attitude
 /// loop (`[fsw.attitude] fast_loop`), `ATTITUDE_SUBTICKS_PER_TICK` exchanges — the tick
@@ -425,15 +543,15 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let (plant_result, fsw_result) = if options.single_thread {
         run_inline(plant_side, fsw_side)
     } else {
-        let (to_fsw_tx, to_fsw_rx) = bounded::<Vec<u8>>(1);
-        let (from_fsw_tx, from_fsw_rx) = bounded::<Vec<u8>>(1);
+        let (to_fsw_tx, to_fsw_rx) = lockstep_channel();
+        let (from_fsw_tx, from_fsw_rx) = lockstep_channel();
         let fsw_handle = thread::Builder::new()
             .name("fsw".into())
-            .spawn(move || fsw_thread(fsw_side, &to_fsw_rx, &from_fsw_tx))
+            .spawn(move || fsw_thread(fsw_side, to_fsw_rx, from_fsw_tx))
             .map_err(|_| RunError::Thread("fsw"))?;
         let plant_handle = thread::Builder::new()
             .name("plant".into())
-            .spawn(move || plant_thread(plant_side, &to_fsw_tx, &from_fsw_rx))
+            .spawn(move || plant_thread(plant_side, to_fsw_tx, from_fsw_rx))
             .map_err(|_| RunError::Thread("plant"))?;
         let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
         let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
@@ -660,8 +778,8 @@ impl PlantSide {
 
 fn plant_thread(
     mut side: PlantSide,
-    to_fsw: &Sender<Vec<u8>>,
-    from_fsw: &Receiver<Vec<u8>>,
+    to_fsw: LockstepSender,
+    mut from_fsw: LockstepReceiver,
 ) -> Result<PlantEnd, RunError> {
     let mut fly = || -> Result<(), RunError> {
         loop {
@@ -669,7 +787,7 @@ fn plant_thread(
             if to_fsw.send(bytes).is_err() {
                 return Err(RunError::Thread("fsw"));
             }
-            let reply = recv_spin(from_fsw).map_err(|_| RunError::Thread("fsw"))?;
+            let reply = from_fsw.recv().map_err(|_| RunError::Thread("fsw"))?;
             if side.incoming(&reply)? {
                 return Ok(());
             }
@@ -753,10 +871,10 @@ impl FswEndpoint {
 
 fn fsw_thread(
     mut side: FswEndpoint,
-    from_plant: &Receiver<Vec<u8>>,
-    to_plant: &Sender<Vec<u8>>,
+    mut from_plant: LockstepReceiver,
+    to_plant: LockstepSender,
 ) -> Result<Option<PilEnd>, RunError> {
-    while let Ok(bytes) = recv_spin(from_plant) {
+    while let Ok(bytes) = from_plant.recv() {
         let reply = side.handle(&bytes)?;
         if to_plant.send(reply).is_err() {
             break;
