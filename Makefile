@@ -4,7 +4,7 @@
 #   make run            one SIL descent: out/$(SCENARIO).mcap and out/$(SCENARIO).json
 #                       (make run SCENARIO=foo for another scenario)
 #   make test           every test of the workspace (the test command of the README)
-#   make test-campaigns the thesis' 500-run wind-estimation campaigns, asserted (≈ 40 min)
+#   make test-campaigns the thesis' 500-run wind-estimation campaigns, asserted (≈ 1 h)
 #   make bench          the SIL benchmarks
 #   make fsw-embedded   fsw cross-built for $(EMBEDDED_TARGETS) into target/embedded
 #   make fsw-size       size of fsw on those targets (sections and state struct)

@@ -1,6 +1,7 @@
 //! The thesis' 500-run Monte Carlo campaigns of §13.1.3 (wind estimation in drift and gust
-//! wind, and during the maneuver of §13.1.3.3), asserted on their aggregates and curves. They take ≈ 18–20 min each on 2 cores, so they are
-//! `#[ignore]`d in `make test`; run them with `make test-campaigns` (or
+//! wind, and during the maneuver of §13.1.3.3), asserted on their aggregates and curves.
+//! They take ≈ 18–20 min each on 2 cores (the maneuver's took 36 min beside other work),
+//! so they are `#[ignore]`d in `make test`; run them with `make test-campaigns` (or
 //! `cargo test --release -p system-tests --test campaigns -- --ignored --nocapture`).
 
 use std::path::Path;
