@@ -58,21 +58,13 @@ fn curve_mean(curve: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
 /// Share of the per-second samples where the mean error curve lies below the mean
 /// predicted error 13.14.
 fn share_below_prediction(curves: &str) -> f64 {
-    let mut lines = curves.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("{name}"))
-    };
-    let (err, pred) = (col("wind_error_mps_mean"), col("wind_error_predicted_mps_mean"));
+    let err = curve(curves, "wind_error_mps_mean");
+    let pred = curve(curves, "wind_error_predicted_mps_mean");
     let (mut below, mut n) = (0u32, 0u32);
-    for line in lines {
-        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
-        if f[err].is_finite() && f[pred].is_finite() {
+    for ((_, e), (_, p)) in err.iter().zip(&pred) {
+        if e.is_finite() && p.is_finite() {
             n += 1;
-            below += u32::from(f[err] < f[pred]);
+            below += u32::from(e < p);
         }
     }
     assert!(n > 5000, "{n} curve samples");

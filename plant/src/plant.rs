@@ -97,6 +97,18 @@ impl WindAxes {
     }
 }
 
+/// The wind carries the position (eq. 3.10): ṙ = V_C + W for the position rows of `dx`,
+/// and latitude/longitude follow that ground velocity (9.56–9.57).
+fn advect_position(p: &PlantParams, x: &State, wind: Vector3<f64>, dx: &mut SVector<f64, STATE_LEN>) {
+    let r_pos = p.environment.planet_radius_m + x.altitude_m();
+    let v = x.velocity_ned_mps + wind;
+    dx[0] = v.x;
+    dx[1] = v.y;
+    dx[2] = v.z;
+    dx[3] = v.x / r_pos;
+    dx[4] = v.y / (r_pos * x.latitude_rad.cos());
+}
+
 /// Mass of the point mass: payload plus canopy fabric ("the mass of the system", 3.9).
 fn point_mass_kg(p: &PlantParams) -> f64 {
     p.geometry.payload_mass_kg + p.geometry.areal_density_kg_m2 * p.geometry.canopy_area_m2
@@ -537,13 +549,7 @@ impl Plant {
         let axes = WindAxes::new(&x.velocity_ned_mps);
         let (a, rho) = point_mass_acceleration(p, self.point_mass_bank_rad, x, &axes);
         let mut dx = SVector::<f64, STATE_LEN>::zeros();
-        let r_pos = p.environment.planet_radius_m + x.altitude_m();
-        let v = x.velocity_ned_mps + wind;
-        dx[0] = v.x;
-        dx[1] = v.y;
-        dx[2] = v.z;
-        dx[3] = v.x / r_pos;
-        dx[4] = v.y / (r_pos * x.latitude_rad.cos());
+        advect_position(p, x, wind, &mut dx);
         dx[5] = a.x;
         dx[6] = a.y;
         dx[7] = a.z;
@@ -640,14 +646,7 @@ impl Plant {
             .map_err(|error| PlantError::Model { time_s: t, error })?;
         let (mut dx, mut diag) = (evaluation.dx, evaluation.diagnostics);
         if advective {
-            // The wind carries the position (eq. 3.10); latitude/longitude follow the ground velocity.
-            let r_pos = p.environment.planet_radius_m + x.altitude_m();
-            let v = x.velocity_ned_mps + wind;
-            dx[0] = v.x;
-            dx[1] = v.y;
-            dx[2] = v.z;
-            dx[3] = v.x / r_pos;
-            dx[4] = v.y / (r_pos * x.latitude_rad.cos());
+            advect_position(p, x, wind, &mut dx);
         }
         if !act.ideal_actuators {
             let q_s = 0.5 * diag.density_kg_m3 * diag.airspeed_canopy_mps.powi(2) * p.geometry.canopy_area_m2;
