@@ -37,7 +37,7 @@ run:
 		--out $(OUT)/$(SCENARIO).mcap --summary $(OUT)/$(SCENARIO).json
 
 test:
-	$(CARGO) test --release --workspace
+	$(CARGO) test --profile release-test --workspace
 
 test-campaigns:
 	$(CARGO) test --release -p system-tests --test campaigns -- --ignored --nocapture
@@ -89,7 +89,7 @@ pil-insn: fsw-firmware
 
 # Needs qemu-system-arm. The PIL tests are #[ignore]d in `make test` (no QEMU needed there).
 pil-test: fsw-firmware
-	SIL_PIL_FIRMWARE=$(CURDIR)/$(FIRMWARE) $(CARGO) test --release -p sil --test pil -- --include-ignored
+	SIL_PIL_FIRMWARE=$(CURDIR)/$(FIRMWARE) $(CARGO) test --profile release-test -p sil --test pil -- --include-ignored
 
 clean:
 	$(CARGO) clean
