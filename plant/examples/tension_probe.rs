@@ -5,12 +5,7 @@ fn main() {
     let p = PlantParams::default();
     let mut plant = Plant::new(&p, &InitialState::default(), 1, 0.005).unwrap();
     let g = &p.geometry;
-    let geo = LineGeometry {
-        r_p_m: 1.24,
-        r_b_m: 0.31,
-        span_m: g.span_m,
-        rigging_rad: (-12.0f64).to_radians(),
-    };
+    let geo = LineGeometry::new(1.24, 0.31, g.span_m, (-12.0f64).to_radians());
     let mut k = 0u64;
     loop {
         let done = plant.step().unwrap();

@@ -92,17 +92,45 @@ impl ActuatorParams {
     }
 }
 
-/// Geometry needed for the line tension.
+/// Geometry needed for the line tension, with the constants of 11.4–11.6 that depend on
+/// it alone (computed once, by the same expressions, so the tension has the same bits).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineGeometry {
     /// [m] |R_P|.
-    pub r_p_m: f64,
+    r_p_m: f64,
     /// [m] |R_B|.
-    pub r_b_m: f64,
+    r_b_m: f64,
     /// [m] span b.
-    pub span_m: f64,
+    span_m: f64,
     /// [rad] rigging angle μ.
-    pub rigging_rad: f64,
+    rigging_rad: f64,
+    /// [m] b/2.
+    half_span_m: f64,
+    /// [m²] |R_P|² + (b/2)².
+    sum_sq_m2: f64,
+    /// [m] d2 of 11.4, the line length C → tip at rest.
+    rest_length_m: f64,
+    /// sin μ, cos μ.
+    sin_cos_rigging: (f64, f64),
+}
+
+impl LineGeometry {
+    /// From |R_P| and |R_B| [m], the span b [m] and the rigging angle μ [rad].
+    #[must_use]
+    pub fn new(r_p_m: f64, r_b_m: f64, span_m: f64, rigging_rad: f64) -> Self {
+        let half_span_m = 0.5 * span_m;
+        let sum_sq_m2 = r_p_m * r_p_m + half_span_m * half_span_m;
+        Self {
+            r_p_m,
+            r_b_m,
+            span_m,
+            rigging_rad,
+            half_span_m,
+            sum_sq_m2,
+            rest_length_m: sum_sq_m2.sqrt(),
+            sin_cos_rigging: rigging_rad.sin_cos(),
+        }
+    }
 }
 
 /// [N] tension of one control line and its NED direction (11.3–11.14), for a deflection
@@ -123,16 +151,14 @@ pub fn line_tension(
     if delta_m <= 0.0 {
         return (0.0, Vector3::zeros());
     }
-    let half_b = 0.5 * geo.span_m;
+    let half_b = geo.half_span_m;
     // 11.4: line length C → tip at rest; 11.5 (law of cosines, see the module notes).
-    let d2 = (geo.r_p_m * geo.r_p_m + half_b * half_b).sqrt();
-    let shortened = d2 - delta_m;
-    let cos_b1 =
-        ((geo.r_p_m * geo.r_p_m + half_b * half_b - shortened * shortened) / (geo.r_p_m * geo.span_m)).clamp(-1.0, 1.0);
+    let shortened = geo.rest_length_m - delta_m;
+    let cos_b1 = ((geo.sum_sq_m2 - shortened * shortened) / (geo.r_p_m * geo.span_m)).clamp(-1.0, 1.0);
     let beta1 = cos_b1.acos();
     // 11.6: the line C → tip in canopy axes (the left line mirrors y).
     let y_sign = if side == LEFT { -1.0 } else { 1.0 };
-    let (smu, cmu) = geo.rigging_rad.sin_cos();
+    let (smu, cmu) = geo.sin_cos_rigging;
     let d2p = Vector3::new(
         -geo.r_p_m * smu,
         y_sign * half_b * beta1.sin(),
@@ -188,12 +214,7 @@ mod tests {
 
     #[test]
     fn tension_is_symmetric_and_of_the_thesis_order() {
-        let geo = LineGeometry {
-            r_p_m: 1.24,
-            r_b_m: 0.31,
-            span_m: 3.07,
-            rigging_rad: (-12f64).to_radians(),
-        };
+        let geo = LineGeometry::new(1.24, 0.31, 3.07, (-12f64).to_radians());
         let id = Matrix3::identity();
         // Glide trim: q·S ≈ weight / C_R ≈ 440 N; δ = δ_max.
         let (fr, vr) = line_tension(&geo, -0.0035, 0.0115, 440.0, 0.1, RIGHT, &id, &id);

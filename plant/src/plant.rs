@@ -353,12 +353,12 @@ impl Plant {
                 Vector3::zeros()
             },
         };
-        let line_geometry = LineGeometry {
-            r_p_m: model.r_cp_m.norm(),
-            r_b_m: model.r_cb_m.norm(),
-            span_m: params.geometry.span_m,
-            rigging_rad: params.geometry.rigging_angle_deg.to_radians(),
-        };
+        let line_geometry = LineGeometry::new(
+            model.r_cp_m.norm(),
+            model.r_cb_m.norm(),
+            params.geometry.span_m,
+            params.geometry.rigging_angle_deg.to_radians(),
+        );
         let gust = GustProcess::new(&params.gust_wind, rng_for(seed, RngStream::Gust), initial.altitude_m);
         let mut plant = Self {
             model,

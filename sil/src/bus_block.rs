@@ -188,20 +188,24 @@ impl BlockBuilder {
             out.extend_from_slice(&p.to_le_bytes());
         }
         let starts = record_starts(&self.lens, 0);
+        out.reserve(self.bodies.len());
+        // Per topic, each record's body and the body it is XORed with (the topic's previous
+        // one when of the same length), found once rather than for every column.
+        let mut coded: Vec<(&[u8], Option<&[u8]>)> = Vec::new();
         for mine in by_topic(&self.topics).values() {
-            let max_len = mine.iter().map(|&i| usize::from(self.lens[i])).max().unwrap_or(0);
+            coded.clear();
+            let mut previous: Option<&[u8]> = None;
+            for &i in mine {
+                let body = &self.bodies[starts[i]..starts[i] + usize::from(self.lens[i])];
+                coded.push((body, previous.filter(|p| p.len() == body.len())));
+                previous = Some(body);
+            }
+            let max_len = coded.iter().map(|(b, _)| b.len()).max().unwrap_or(0);
             for j in 0..max_len {
-                let mut previous: Option<usize> = None;
-                for &i in mine.iter() {
-                    let len = usize::from(self.lens[i]);
-                    let same_len_previous = previous.filter(|&p| self.lens[p] == self.lens[i]);
-                    previous = Some(i);
-                    if j >= len {
-                        continue;
+                for (body, reference) in &coded {
+                    if let Some(&byte) = body.get(j) {
+                        out.push(byte ^ reference.map_or(0, |r| r[j]));
                     }
-                    let byte = self.bodies[starts[i] + j];
-                    let reference = same_len_previous.map_or(0, |p| self.bodies[starts[p] + j]);
-                    out.push(byte ^ reference);
                 }
             }
         }

@@ -219,7 +219,14 @@ impl Recorder {
     /// error is reported when it is joined).
     fn flush(&mut self) -> Result<(), ()> {
         if let Some(tx) = &self.tx {
-            let batch = core::mem::take(&mut self.batch);
+            // The next batch holds about as many items: no regrowth while it fills.
+            let capacity = self.batch.items.len();
+            let batch = core::mem::replace(
+                &mut self.batch,
+                Batch {
+                    items: Vec::with_capacity(capacity),
+                },
+            );
             tx.send(batch).map_err(|_| ())?;
         }
         Ok(())
