@@ -18,15 +18,9 @@ fn campaign(sc: &sil::scenario::LoadedScenario, runs: u64, dir: &Path) -> serde_
 
 /// Mean of one series channel over [t0, t1).
 fn mean_over(series: &Series, channel: Channel, t0: f64, t1: f64) -> f64 {
-    let v: Vec<f64> = series
-        .rows
-        .iter()
-        .filter(|r| r.time_s >= t0 && r.time_s < t1)
-        .map(|r| r.get(channel))
-        .filter(|v| v.is_finite())
-        .collect();
-    assert!(!v.is_empty(), "no samples in [{t0}, {t1})");
-    v.iter().sum::<f64>() / v.len() as f64
+    series
+        .mean_over(channel, t0, t1)
+        .unwrap_or_else(|| panic!("no samples in [{t0}, {t1})"))
 }
 
 #[test]
@@ -65,29 +59,9 @@ fn turn_error_ratios(
         mean_over(&turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
     );
     assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
-    let during = |channel: Channel| mean_over(&turning, channel, t0, t1) / mean_over(&straight, channel, t0, t1);
-    let after = |channel: Channel| {
-        let (mut num, mut den) = (0.0, 0.0);
-        for r in turning.rows.iter().filter(|r| r.time_s >= 2000.0 && r.time_s < 3000.0) {
-            let h = r.get(Channel::AltitudeM);
-            let twin = straight
-                .rows
-                .iter()
-                .min_by(|a, b| {
-                    (a.get(Channel::AltitudeM) - h)
-                        .abs()
-                        .total_cmp(&(b.get(Channel::AltitudeM) - h).abs())
-                })
-                .unwrap();
-            num += r.get(channel);
-            den += twin.get(channel);
-        }
-        num / den
-    };
-    (
-        (during(Channel::WindErrorMps), during(Channel::WindErrorPredictedMps)),
-        (after(Channel::WindErrorMps), after(Channel::WindErrorPredictedMps)),
-    )
+    let r = sil::series::turn_error_ratios(&straight, &turning, (t0, t1), (2000.0, 3000.0))
+        .expect("samples in both windows");
+    ((r.during_real, r.during_predicted), (r.after_real, r.after_predicted))
 }
 
 /// [`turn_error_ratios`] of the 9-DOF turn (`wind_estimation_maneuver`, 600–1500 s)

@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use crate::run::{run, RunError, RunOptions};
 use crate::scenario;
+use crate::series::{turn_error_ratios, TurnErrorRatios};
 use crate::summary::Summary;
 
 /// One line of the validation table.
@@ -15,7 +16,8 @@ pub struct Check {
     pub quantity: &'static str,
     /// Scenario flown.
     pub scenario: &'static str,
-    /// Thesis value.
+    /// Thesis value (NaN where the thesis gives a direction, not a number: the quantity
+    /// and the bar say which).
     pub thesis: f64,
     /// Our value (NaN when the run did not produce it).
     pub ours: f64,
@@ -388,6 +390,56 @@ pub fn wind_estimation_checks(s: &Summary, scenario: &'static str, thesis_max_mp
     ]
 }
 
+/// The §13.1.3.3 maneuver in the thesis' set-up (`wind_estimation_maneuver_point_mass`:
+/// the point mass 3.9 in the 50° bank of 13.32 from 500 s to 1500 s) against its straight
+/// twin: both errors rise at the start of the turn and are back after it.
+#[must_use]
+pub fn maneuver_checks(ratios: Option<TurnErrorRatios>) -> Vec<Check> {
+    const SCENARIO: &str = "wind_estimation_maneuver_point_mass";
+    vec![
+        check(
+            "§13.1.3.3",
+            "bank 500–700 s: 13.14 error ÷ straight twin",
+            SCENARIO,
+            f64::NAN,
+            ratios.map(|r| r.during_predicted),
+            1.03,
+            "ge",
+            "",
+        ),
+        check(
+            "§13.1.3.3",
+            "bank 500–700 s: real error ÷ straight twin",
+            SCENARIO,
+            f64::NAN,
+            ratios.map(|r| r.during_real),
+            1.03,
+            "ge",
+            "",
+        ),
+        check(
+            "§13.1.3.3",
+            "after: 13.14 error ÷ twin, same altitude",
+            SCENARIO,
+            1.0,
+            ratios.map(|r| r.after_predicted),
+            0.02,
+            "abs",
+            "",
+        ),
+        check(
+            "§13.1.3.3",
+            "after: real error ÷ twin, same altitude",
+            SCENARIO,
+            1.0,
+            ratios.map(|r| r.after_real),
+            0.05,
+            "abs",
+            "",
+        ),
+    ]
+}
+
 /// Forward prediction (§13.1.4) and density EKF (§13.2.2).
 #[must_use]
 pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec<Check> {
@@ -427,10 +479,9 @@ pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec
 
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
-    let fly = |name: &str| -> Result<Summary, ValidateError> {
-        let sc = scenario::load(name).map_err(ValidateError::Scenario)?;
-        Ok(run(
-            &sc,
+    let fly_scenario = |sc: &scenario::LoadedScenario| {
+        run(
+            sc,
             &RunOptions {
                 seed,
                 out: None,
@@ -440,9 +491,10 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
                 stop: None,
             },
         )
-        .map_err(ValidateError::Run)?
-        .summary)
+        .map_err(ValidateError::Run)
     };
+    let load = |name: &str| scenario::load(name).map_err(ValidateError::Scenario);
+    let fly = |name: &str| -> Result<Summary, ValidateError> { Ok(fly_scenario(&load(name)?)?.summary) };
     let mut checks = ballistic_checks(&fly("ballistic")?);
     checks.extend(s_maneuver_checks(&fly("s_maneuver_ideal")?));
     checks.extend(spiral_checks(&fly("spiral_ideal")?));
@@ -475,6 +527,15 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
         "wind_estimation_gust",
         1.6,
     ));
+    let turning = load("wind_estimation_maneuver_point_mass")?;
+    let mut straight = turning.clone();
+    straight.scenario.plant.point_mass.bank_profile.clear();
+    checks.extend(maneuver_checks(turn_error_ratios(
+        &fly_scenario(&straight)?.series,
+        &fly_scenario(&turning)?.series,
+        (500.0, 700.0),
+        (2000.0, 3000.0),
+    )));
     checks.extend(prediction_density_checks(
         &fly("wind_prediction")?,
         &fly("density_estimation")?,
@@ -507,7 +568,7 @@ impl std::error::Error for ValidateError {}
 pub fn format_table(checks: &[Check]) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:<13} {:<46} {:<26} {:>9} {:>11} {:>10} {:<5} {}\n",
+        "{:<13} {:<46} {:<35} {:>9} {:>11} {:>10} {:<5} {}\n",
         "figure", "quantity", "scenario", "thesis", "ours", "tolerance", "unit", "result"
     ));
     for c in checks {
@@ -518,12 +579,18 @@ pub fn format_table(checks: &[Check]) -> String {
             "ge" => format!("≥ {}", c.tolerance),
             _ => format!("±{}", c.tolerance),
         };
+        // A row whose thesis reference is a direction, not a number (the quantity says it).
+        let thesis = if c.thesis.is_nan() {
+            "—".to_owned()
+        } else {
+            format!("{:.3}", c.thesis)
+        };
         s.push_str(&format!(
-            "{:<13} {:<46} {:<26} {:>9.3} {:>11.4} {:>10} {:<5} {}\n",
+            "{:<13} {:<46} {:<35} {:>9} {:>11.4} {:>10} {:<5} {}\n",
             c.figure,
             c.quantity,
             c.scenario,
-            c.thesis,
+            thesis,
             c.ours,
             tol,
             c.unit,
