@@ -1,5 +1,6 @@
 //! The thesis' 500-run Monte Carlo campaigns of §13.1.3 (wind estimation in drift and gust
-//! wind, and during the maneuver of §13.1.3.3), asserted on their aggregates and curves.
+//! wind, and during the maneuver of §13.1.3.3), asserted on their aggregates and curves,
+//! and the 9-DOF maneuver against its straight twin (100 runs each).
 //! They take ≈ 18–20 min each on 2 cores (the maneuver's took 36 min beside other work),
 //! so they are `#[ignore]`d in `make test`; run them with `make test-campaigns` (or
 //! `cargo test --release -p system-tests --test campaigns -- --ignored --nocapture`).
@@ -130,4 +131,51 @@ fn wind_estimation_during_the_maneuver_over_500_runs_rises_and_recovers_as_13_1_
         assert!(recovery < 0.97, "{name}: ×{recovery} when the bank ends");
     }
     assert_wind_campaign(name, &agg, &curves);
+}
+
+#[test]
+#[ignore = "2 × 100 runs to 3100 s, ≈ 6 min on 2 cores: make test-campaigns"]
+fn nine_dof_maneuver_over_100_runs_rises_and_recovers_against_its_straight_twin() {
+    // The 9-DOF translation of 13.32 (`wind_estimation_maneuver`: δa = 0.07 m, the
+    // steepest banked turn) against `wind_estimation_drift`, the same flight without the
+    // turn, with the same seeds. Its rise (measured over 100 runs: 13.14 ×1.031, real
+    // ×1.025 over 500–700 s) is smaller than one run's noise on the real error, so it is
+    // asserted on the mean curves. The flights end at 3100 s, after the last window.
+    let mean_curves = |name: &str| {
+        let mut sc = builtin(name);
+        sc.scenario.stop.max_time_s = 3100.0;
+        let dir = tempfile::tempdir().unwrap();
+        let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+        let runs = runs().min(100);
+        let aggregate = system_tests::campaign(&sc, 0, runs, jobs, dir.path(), true);
+        assert_eq!(aggregate["runs_ok"], runs, "{name}: every run flies");
+        let curves = std::fs::read_to_string(dir.path().join("curves.csv")).unwrap();
+        let columns = [
+            (sil::series::Channel::AltitudeM, "altitude_m_mean"),
+            (sil::series::Channel::WindErrorMps, "wind_error_mps_mean"),
+            (
+                sil::series::Channel::WindErrorPredictedMps,
+                "wind_error_predicted_mps_mean",
+            ),
+        ]
+        .map(|(channel, column)| (channel, curve(&curves, column)));
+        let rows = (0..columns[0].1.len())
+            .map(|k| {
+                let mut row = sil::series::SeriesRow::empty(columns[0].1[k].0);
+                for (channel, c) in &columns {
+                    row.set(*channel, c[k].1);
+                }
+                row
+            })
+            .collect();
+        sil::series::Series { rows }
+    };
+    let straight = mean_curves("wind_estimation_drift");
+    let turning = mean_curves("wind_estimation_maneuver");
+    let r = sil::series::turn_error_ratios(&straight, &turning, (500.0, 700.0), (2000.0, 3000.0)).unwrap();
+    eprintln!("{r:?}");
+    assert!(r.during_predicted > 1.025, "{r:?}");
+    assert!(r.during_real > 1.015, "{r:?}");
+    assert!((r.after_predicted - 1.0).abs() < 0.01, "{r:?}");
+    assert!((r.after_real - 1.0).abs() < 0.02, "{r:?}");
 }

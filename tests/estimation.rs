@@ -43,39 +43,82 @@ fn wind_estimate_in_drift_and_gust_wind_matches_13_1_3() {
     }
 }
 
+/// Series of `sc` flown with each of `seeds`, one thread per seed at a time on two
+/// threads, each flight in one thread (the same bytes as the threaded run).
+fn fly_seeds(sc: &sil::scenario::LoadedScenario, seeds: &[u64]) -> Vec<Series> {
+    let fly_inline = |seed: u64| {
+        sil::run::run(
+            sc,
+            &sil::run::RunOptions {
+                seed,
+                out: None,
+                progress: false,
+                single_thread: true,
+                pil: None,
+                stop: None,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+        .series
+    };
+    seeds
+        .chunks(2)
+        .flat_map(|pair| {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = pair.iter().map(|&seed| scope.spawn(move || fly_inline(seed))).collect();
+                handles.into_iter().map(|h| h.join().unwrap()).collect::<Vec<_>>()
+            })
+        })
+        .collect()
+}
+
 /// (real, predicted) error of `turning` during [t0, t1) and after its turn (2000–3000 s,
 /// against `straight` at the same altitude: the turning flight is lower at any given time
-/// after the turn), each relative to `straight`, flown with the same seed and wind.
+/// after the turn), each relative to `straight` flown with the same seed and wind, and
+/// averaged over `seeds` (the sensor noise moves one run's real error over a 200 s window
+/// by a few per cent).
 fn turn_error_ratios(
     straight: &sil::scenario::LoadedScenario,
     turning: &sil::scenario::LoadedScenario,
     (t0, t1): (f64, f64),
+    seeds: &[u64],
 ) -> ((f64, f64), (f64, f64)) {
-    let straight = fly(straight, 3, None).series;
-    let turning = fly(turning, 3, None).series;
-    // The same seed and wind: before the turn both flights are the same.
-    let before = (
-        mean_over(&straight, Channel::WindErrorPredictedMps, 100.0, 490.0),
-        mean_over(&turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
-    );
-    assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
-    let r = sil::series::turn_error_ratios(&straight, &turning, (t0, t1), (2000.0, 3000.0))
-        .expect("samples in both windows");
-    ((r.during_real, r.during_predicted), (r.after_real, r.after_predicted))
+    let straight = fly_seeds(straight, seeds);
+    let turning = fly_seeds(turning, seeds);
+    let mut sums = [0.0; 4];
+    for (straight, turning) in straight.iter().zip(&turning) {
+        // The same seed and wind: before the turn both flights are the same.
+        let before = (
+            mean_over(straight, Channel::WindErrorPredictedMps, 100.0, 490.0),
+            mean_over(turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
+        );
+        assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
+        let r = sil::series::turn_error_ratios(straight, turning, (t0, t1), (2000.0, 3000.0))
+            .expect("samples in both windows");
+        for (sum, v) in sums
+            .iter_mut()
+            .zip([r.during_real, r.during_predicted, r.after_real, r.after_predicted])
+        {
+            *sum += v / seeds.len() as f64;
+        }
+    }
+    ((sums[0], sums[1]), (sums[2], sums[3]))
 }
 
-/// [`turn_error_ratios`] of the 9-DOF turn (`wind_estimation_maneuver`, 600–1500 s)
-/// against the straight `wind_estimation_drift`.
+/// [`turn_error_ratios`] of the 9-DOF turn (`wind_estimation_maneuver`, 500–700 s, six
+/// seeds, flown to 3100 s) against the straight `wind_estimation_drift`.
 fn maneuver_error_ratios(lever_arm_compensation: bool) -> ((f64, f64), (f64, f64)) {
     let with = |name: &str| {
         let mut sc = builtin(name);
         sc.scenario.fsw.wind_estimation.lever_arm_compensation = lever_arm_compensation;
+        sc.scenario.stop.max_time_s = 3100.0;
         sc
     };
     turn_error_ratios(
         &with("wind_estimation_drift"),
         &with("wind_estimation_maneuver"),
-        (600.0, 1500.0),
+        (500.0, 700.0),
+        &[1, 2, 3, 4, 5, 6],
     )
 }
 
@@ -90,7 +133,7 @@ fn point_mass_maneuver_raises_both_errors_and_they_recover() {
     assert_eq!(turning.scenario.plant.point_mass.bank_profile.len(), 2);
     let mut straight = turning.clone();
     straight.scenario.plant.point_mass.bank_profile.clear();
-    let ((real, pred), (real_after, pred_after)) = turn_error_ratios(&straight, &turning, (500.0, 700.0));
+    let ((real, pred), (real_after, pred_after)) = turn_error_ratios(&straight, &turning, (500.0, 700.0), &[3]);
     assert!(pred > 1.04, "predicted error ratio at the start of the turn {pred}");
     assert!(real > 1.03, "real error ratio at the start of the turn {real}");
     assert!(
@@ -104,40 +147,36 @@ fn point_mass_maneuver_raises_both_errors_and_they_recover() {
 }
 
 #[test]
-fn wind_estimate_during_the_maneuver_and_after_it() {
-    // The thesis' point (13.22–13.24 with the fix's velocity of the joint C and the air
-    // data of the canopy P): during the turn the real error rises, because P moves about
-    // C (|ω × r_CP| ≈ 0.3 rad/s · 1.3 m), and recovers after it.
-    let ((real, pred), (real_after, pred_after)) = maneuver_error_ratios(false);
-    assert!(real > 1.1, "point mass: real error ratio in the turn {real}");
-    assert!(
-        (real_after - 1.0).abs() < 0.1,
-        "point mass: real error ratio after the turn {real_after}"
-    );
-    // The predicted error 13.14 knows only Va and γa: the thesis' point mass speeds up in
-    // its 50° bank, so its prediction rises too (the test above); our 9-DOF canopy at full
-    // deflection speeds up even more (V_a +24 %) but in a near-vertical spiral dive
-    // (γ_a ≈ −84°), where the χ_a term Va²·σχ²·cos²γa of 13.14 vanishes, so 13.14 drops
-    // slightly during the turn.
-    assert!((0.9..1.0).contains(&pred), "predicted error ratio in the turn {pred}");
+fn nine_dof_maneuver_raises_both_errors_and_they_recover() {
+    // The 9-DOF translation of 13.32: its steepest banked turn (δa = 0.07 m: bank 30°,
+    // V_a +8 %, γ_a −17° → −37° over 500–700 s). As for the thesis' point mass, 13.14
+    // (which knows only V_a and γ_a) rises, the real error with it, and both recover.
+    // Measured over these six seeds: 13.14 ×1.031, real ×1.015 (×1.022 with the lever
+    // arm C → P left uncompensated, as the thesis' 13.22–13.24), after the turn 1.000 and
+    // 1.000; over 100 runs (tests/campaigns.rs) the real error's rise is ×1.025.
+    let ((real, pred), (real_after, pred_after)) = maneuver_error_ratios(true);
+    assert!(pred > 1.02, "predicted error ratio at the start of the turn {pred}");
+    assert!(real > 1.01, "real error ratio at the start of the turn {real}");
     assert!(
         (pred_after - 1.0).abs() < 0.02,
         "predicted error ratio after the turn {pred_after}"
     );
-    // With the lever arm compensated (the default) the turn no longer degrades the
-    // estimate: the real error stays within 10 % of the straight flight's, during and after.
-    let ((real, pred_c), (real_after, _)) = maneuver_error_ratios(true);
     assert!(
-        (real - 1.0).abs() < 0.1,
-        "compensated: real error ratio in the turn {real}"
+        (real_after - 1.0).abs() < 0.05,
+        "real error ratio after the turn {real_after}"
+    );
+    // The thesis' estimator, without the lever-arm term: P moves about C in the turn
+    // (|ω × r_CP| ≈ 0.05 rad/s · 1.3 m), so its real error rises more; 13.14 does not
+    // depend on the term.
+    let ((real_u, pred_u), (real_after_u, _)) = maneuver_error_ratios(false);
+    assert!(real_u > real, "uncompensated {real_u} against compensated {real}");
+    assert!(
+        (real_after_u - 1.0).abs() < 0.05,
+        "uncompensated: after the turn {real_after_u}"
     );
     assert!(
-        (real_after - 1.0).abs() < 0.1,
-        "compensated: after the turn {real_after}"
-    );
-    assert!(
-        (pred_c - pred).abs() < 1e-3,
-        "the prediction does not depend on it: {pred_c} {pred}"
+        (pred_u - pred).abs() < 1e-3,
+        "the prediction does not depend on it: {pred_u} {pred}"
     );
 }
 
