@@ -136,8 +136,8 @@ fn wind_estimation_during_the_maneuver_over_500_runs_rises_and_recovers_as_13_1_
 #[test]
 #[ignore = "2 × 100 runs to 3100 s, ≈ 6 min on 2 cores: make test-campaigns"]
 fn nine_dof_maneuver_over_100_runs_rises_and_recovers_against_its_straight_twin() {
-    // The 9-DOF translation of 13.32 (`wind_estimation_maneuver`: δa = 0.07 m, the
-    // steepest banked turn) against `wind_estimation_drift`, the same flight without the
+    // The 9-DOF translation of 13.32 (`wind_estimation_maneuver`: δa = 0.07 m, a 30°
+    // banked turn) against `wind_estimation_drift`, the same flight without the
     // turn, with the same seeds. Its rise (measured over 100 runs: 13.14 ×1.031, real
     // ×1.025 over 500–700 s) is smaller than one run's noise on the real error, so it is
     // asserted on the mean curves. The flights end at 3100 s, after the last window.

@@ -148,8 +148,8 @@ fn point_mass_maneuver_raises_both_errors_and_they_recover() {
 
 #[test]
 fn nine_dof_maneuver_raises_both_errors_and_they_recover() {
-    // The 9-DOF translation of 13.32: its steepest banked turn (δa = 0.07 m: bank 30°,
-    // V_a +8 %, γ_a −17° → −37° over 500–700 s). As for the thesis' point mass, 13.14
+    // The 9-DOF translation of 13.32: a banked turn just below the spiral dive (δa =
+    // 0.07 m: bank 30°, V_a +8 %, γ_a −30° → −37° over 500–700 s). As for the thesis' point mass, 13.14
     // (which knows only V_a and γ_a) rises, the real error with it, and both recover.
     // Measured over these six seeds: 13.14 ×1.031, real ×1.015 (×1.022 with the lever
     // arm C → P left uncompensated, as the thesis' 13.22–13.24), after the turn 1.000 and
