@@ -102,41 +102,52 @@ fn closed_loop_run_with_motors_and_wind_is_byte_identical() {
 
 #[test]
 fn one_thread_and_two_threads_give_the_same_log_and_summary() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut sc = builtin("blast_of_wind");
-    sc.scenario.stop.max_time_s = 260.0;
-    let threaded = dir.path().join("threaded.mcap");
-    let inline_log = dir.path().join("inline.mcap");
-    let a = fly(&sc, 7, Some(&threaded));
-    let b = sil::run::run(
-        &sc,
-        &sil::run::RunOptions {
-            seed: 7,
-            out: Some(inline_log.clone()),
-            progress: false,
-            single_thread: true,
-            pil: None,
-            stop: None,
-        },
-    )
-    .unwrap();
-    assert!(std::fs::read(&threaded).unwrap() == std::fs::read(&inline_log).unwrap());
-    let strip = |s: &sil::summary::Summary| sil::summary::Summary {
-        wall_time_s: 0.0,
-        ..s.clone()
-    };
-    assert_eq!(strip(&a.summary), strip(&b.summary));
-    let bits = |s: &sil::series::Series| -> Vec<u64> {
-        s.rows
-            .iter()
-            .flat_map(|r| std::iter::once(r.time_s).chain(r.values))
-            .map(f64::to_bits)
-            .collect()
-    };
-    assert!(!a.series.rows.is_empty());
-    assert_eq!(bits(&a.series), bits(&b.series));
-    assert!(
-        a.summary.max_abs_delta_a_m > 0.05,
-        "the wind blast must have been flown"
-    );
+    // Threads exchange frames; one thread hands the fsw the messages themselves. Both must
+    // fly the same bits: the motors and the wind blast, the fast attitude loop (sub-ticks
+    // with torque replies), and the navigation filter with the estimators on noisy sensors.
+    for (name, max_time_s, acted) in [
+        ("blast_of_wind", 260.0, "max_abs_delta_a_m"),
+        ("gust_attitude", 40.0, "control_torque_max_nm"),
+        ("wind_estimation_gust", 150.0, "wind_error_max_mps"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut sc = builtin(name);
+        sc.scenario.stop.max_time_s = max_time_s;
+        let threaded = dir.path().join("threaded.mcap");
+        let inline_log = dir.path().join("inline.mcap");
+        let a = fly(&sc, 7, Some(&threaded));
+        let b = sil::run::run(
+            &sc,
+            &sil::run::RunOptions {
+                seed: 7,
+                out: Some(inline_log.clone()),
+                progress: false,
+                single_thread: true,
+                pil: None,
+                stop: None,
+            },
+        )
+        .unwrap();
+        assert!(
+            std::fs::read(&threaded).unwrap() == std::fs::read(&inline_log).unwrap(),
+            "{name}: the logs differ"
+        );
+        let strip = |s: &sil::summary::Summary| sil::summary::Summary {
+            wall_time_s: 0.0,
+            ..s.clone()
+        };
+        assert_eq!(strip(&a.summary), strip(&b.summary), "{name}");
+        let bits = |s: &sil::series::Series| -> Vec<u64> {
+            s.rows
+                .iter()
+                .flat_map(|r| std::iter::once(r.time_s).chain(r.values))
+                .map(f64::to_bits)
+                .collect()
+        };
+        assert!(!a.series.rows.is_empty());
+        assert_eq!(bits(&a.series), bits(&b.series), "{name}");
+        // The run exercised what it is here for.
+        let value = serde_json::to_value(&a.summary).unwrap()[acted].as_f64();
+        assert!(value.is_some_and(|v| v > 0.01), "{name}: {acted} = {value:?}");
+    }
 }

@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use sil::series::{Channel, Series};
+use sil::series::{Channel, Series, TurnErrorRatios};
 use system_tests::{builtin, fly, stat};
 
 /// `aggregate.json` of a campaign of `runs` runs of `sc` (base seed 2026, 2 jobs) in `dir`.
@@ -85,7 +85,7 @@ fn turn_error_ratios(
 ) -> ((f64, f64), (f64, f64)) {
     let straight = fly_seeds(straight, seeds);
     let turning = fly_seeds(turning, seeds);
-    let mut sums = [0.0; 4];
+    let mut pairs = Vec::new();
     for (straight, turning) in straight.iter().zip(&turning) {
         // The same seed and wind: before the turn both flights are the same.
         let before = (
@@ -93,16 +93,13 @@ fn turn_error_ratios(
             mean_over(turning, Channel::WindErrorPredictedMps, 100.0, 490.0),
         );
         assert!((before.0 - before.1).abs() < 1e-9, "{before:?}");
-        let r = sil::series::turn_error_ratios(straight, turning, (t0, t1), (2000.0, 3000.0))
-            .expect("samples in both windows");
-        for (sum, v) in sums
-            .iter_mut()
-            .zip([r.during_real, r.during_predicted, r.after_real, r.after_predicted])
-        {
-            *sum += v / seeds.len() as f64;
-        }
+        pairs.push(
+            sil::series::turn_error_ratios(straight, turning, (t0, t1), (2000.0, 3000.0))
+                .expect("samples in both windows"),
+        );
     }
-    ((sums[0], sums[1]), (sums[2], sums[3]))
+    let r = TurnErrorRatios::mean(&pairs).expect("at least one seed");
+    ((r.during_real, r.during_predicted), (r.after_real, r.after_predicted))
 }
 
 /// [`turn_error_ratios`] of the 9-DOF turn (`wind_estimation_maneuver`, 500–700 s, six

@@ -24,7 +24,7 @@ use std::thread;
 use std::time::Instant;
 
 use crossbeam_channel::{bounded, Receiver, Sender};
-use fsw::{Fsw, InputAssembler};
+use fsw::{Fsw, FswOutputs, InputAssembler};
 use interfaces::rates::{
     ATTITUDE_FAST_DT_US, ATTITUDE_FAST_RATE_HZ, ATTITUDE_SUBTICKS_PER_TICK, FSW_DT_US, FSW_RATE_HZ,
     PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK, PLANT_SUBSTEPS_PER_TICK, TRUTH_LOG_RATE_HZ,
@@ -654,6 +654,8 @@ struct PlantSide {
     recorder: Recorder,
     fold: FlightFold,
     msgs: Vec<BusMessage>,
+    /// The fsw's messages of the current exchange (a buffer kept between exchanges).
+    reply: Vec<BusMessage>,
     schedule: TickSchedule,
     tick: u64,
     /// Exchange within the tick (0: the fsw tick, then attitude sub-ticks).
@@ -683,6 +685,7 @@ impl PlantSide {
             recorder,
             fold,
             msgs: Vec::with_capacity(8),
+            reply: Vec::with_capacity(8),
             schedule,
             tick: 0,
             sub: 0,
@@ -692,38 +695,82 @@ impl PlantSide {
         }
     }
 
-    /// Step 1 of an exchange: the sensors due at its time and its boundary, as frames.
-    fn outgoing(&mut self) -> Result<Vec<u8>, RunError> {
+    /// Step 1 of an exchange: the sensors due at its time and its boundary, recorded.
+    fn outgoing_messages(&mut self) -> &[BusMessage] {
         if self.sub == 0 {
             self.truth = self.plant.truth();
         }
         self.schedule
             .plant_messages(&mut self.sensors, &self.plant, self.tick, self.sub, &mut self.msgs);
-        let mut bytes = Vec::with_capacity(self.msgs.len() * MAX_FRAME_LEN);
         for m in &self.msgs {
-            encode_into(m, &mut bytes).map_err(RunError::Encode)?;
             self.recorder.bus(m);
             self.fold.bus(m);
+        }
+        &self.msgs
+    }
+
+    /// [`PlantSide::outgoing_messages`] as frames.
+    fn outgoing(&mut self) -> Result<Vec<u8>, RunError> {
+        let msgs = self.outgoing_messages();
+        let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
+        for m in msgs {
+            encode_into(m, &mut bytes).map_err(RunError::Encode)?;
         }
         Ok(bytes)
     }
 
+    /// [µs] Time of the current exchange.
+    fn exchange_time_us(&self) -> u64 {
+        self.tick * FSW_DT_US + u64::from(self.sub) * ATTITUDE_FAST_DT_US
+    }
+
+    /// [`PlantSide::incoming_messages`] from the fsw's frames. A frame that does not
+    /// decode ends the flight with its error; the messages before it are recorded.
+    fn incoming(&mut self, reply: &[u8]) -> Result<bool, RunError> {
+        let mut msgs = std::mem::take(&mut self.reply);
+        msgs.clear();
+        let mut bad = None;
+        for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
+            match wire::decode(frame) {
+                Ok(msg) => msgs.push(msg),
+                Err(error) => {
+                    bad = Some(error);
+                    break;
+                }
+            }
+        }
+        let result = match bad {
+            None => self.incoming_messages(&msgs),
+            Some(error) => {
+                for m in &msgs {
+                    self.recorder.bus(m);
+                    self.fold.bus(m);
+                }
+                Err(RunError::BadFrame {
+                    time_s: self.exchange_time_us() as f64 * 1e-6,
+                    error,
+                })
+            }
+        };
+        self.reply = msgs;
+        result
+    }
+
     /// Steps 2–3 of an exchange: take the fsw's reply, hold its commands, integrate to the
     /// next exchange (t_{k+1} without sub-ticks). Returns true when the flight is over.
-    fn incoming(&mut self, reply: &[u8]) -> Result<bool, RunError> {
-        let time_us = self.tick * FSW_DT_US + u64::from(self.sub) * ATTITUDE_FAST_DT_US;
+    fn incoming_messages(&mut self, reply: &[BusMessage]) -> Result<bool, RunError> {
+        let time_us = self.exchange_time_us();
         let time_s = time_us as f64 * 1e-6;
         let mut command = None;
         let mut torque = None;
-        for frame in reply.split(|b| *b == 0).filter(|f| !f.is_empty()) {
-            let msg = wire::decode(frame).map_err(|error| RunError::BadFrame { time_s, error })?;
-            match &msg {
+        for msg in reply {
+            match msg {
                 BusMessage::Actuator(c) => command = Some(*c),
                 BusMessage::PayloadTorque(c) => torque = Some(*c),
                 _ => {}
             }
-            self.recorder.bus(&msg);
-            self.fold.bus(&msg);
+            self.recorder.bus(msg);
+            self.fold.bus(msg);
         }
         if self.sub == 0 {
             let command = command.ok_or(RunError::MissingCommand { time_s })?;
@@ -840,8 +887,7 @@ impl FswSide {
                 self.assembler.reject_frame();
                 continue;
             };
-            if let Some(inputs) = self.assembler.push(&msg) {
-                let out = self.fsw.step(&inputs);
+            if let Some(out) = step_at_boundary(&mut self.assembler, &mut self.fsw, &msg) {
                 for m in out.bus_messages().iter().flatten() {
                     encode_into(m, &mut reply).map_err(RunError::Encode)?;
                 }
@@ -849,6 +895,23 @@ impl FswSide {
         }
         Ok(reply)
     }
+
+    /// [`FswSide::handle`] without the wire: the plant's messages of one exchange in,
+    /// the fsw's messages appended to `reply`. The wire format round-trips every message
+    /// exactly, so this flies the same bits as the frames (tests/determinism.rs).
+    fn handle_messages(&mut self, msgs: &[BusMessage], reply: &mut Vec<BusMessage>) {
+        for msg in msgs {
+            if let Some(out) = step_at_boundary(&mut self.assembler, &mut self.fsw, msg) {
+                reply.extend(out.bus_messages().iter().flatten());
+            }
+        }
+    }
+}
+
+/// Push one plant message into the assembler; at a tick boundary, step the fsw.
+fn step_at_boundary(assembler: &mut InputAssembler, fsw: &mut Fsw, msg: &BusMessage) -> Option<FswOutputs> {
+    let inputs = assembler.push(msg)?;
+    Some(fsw.step(&inputs))
 }
 
 /// What answers the plant's frames: the fsw in this process, or the firmware under QEMU.
@@ -890,17 +953,30 @@ fn fsw_thread(
     side.finish()
 }
 
-/// Both sides in the calling thread, alternating: the same frames in the same order as
-/// the threaded run, so the same bytes and the same summary.
+/// Both sides in the calling thread, alternating: the same messages in the same order as
+/// the threaded run, so the same bytes and the same summary. The in-process fsw takes the
+/// messages themselves (the wire format round-trips each exactly, and a campaign spends a
+/// quarter of its time in it otherwise); the firmware takes frames.
 fn run_inline(
     mut plant: PlantSide,
     mut fsw: FswEndpoint,
 ) -> (Result<PlantEnd, RunError>, Result<Option<PilEnd>, RunError>) {
+    let mut reply = Vec::with_capacity(8);
     let mut fly = || -> Result<(), RunError> {
         loop {
-            let bytes = plant.outgoing()?;
-            let reply = fsw.handle(&bytes)?;
-            if plant.incoming(&reply)? {
+            let landed = match &mut fsw {
+                FswEndpoint::InProcess(side) => {
+                    reply.clear();
+                    side.handle_messages(plant.outgoing_messages(), &mut reply);
+                    plant.incoming_messages(&reply)?
+                }
+                FswEndpoint::Pil(_) => {
+                    let bytes = plant.outgoing()?;
+                    let frames = fsw.handle(&bytes)?;
+                    plant.incoming(&frames)?
+                }
+            };
+            if landed {
                 return Ok(());
             }
         }

@@ -113,6 +113,26 @@ pub struct TurnErrorRatios {
     pub after_predicted: f64,
 }
 
+impl TurnErrorRatios {
+    /// The mean of each ratio over several pairs of flights (e.g. one pair per seed: the
+    /// sensor noise moves one run's real error over a 200 s window by a few per cent).
+    /// `None` for no pairs.
+    #[must_use]
+    pub fn mean(pairs: &[TurnErrorRatios]) -> Option<TurnErrorRatios> {
+        if pairs.is_empty() {
+            return None;
+        }
+        let n = pairs.len() as f64;
+        let mean = |f: fn(&TurnErrorRatios) -> f64| pairs.iter().map(f).sum::<f64>() / n;
+        Some(TurnErrorRatios {
+            during_real: mean(|r| r.during_real),
+            during_predicted: mean(|r| r.during_predicted),
+            after_real: mean(|r| r.after_real),
+            after_predicted: mean(|r| r.after_predicted),
+        })
+    }
+}
+
 /// [`TurnErrorRatios`] of `turning` against `straight` over the turn window `during` and
 /// the window `after` [s] (t0 ≤ t < t1). `None` if a window has no finite samples.
 #[must_use]
@@ -217,5 +237,18 @@ mod tests {
             None
         );
         assert_eq!(straight.mean_over(Channel::WindErrorMps, 10.0, 10.0), None);
+    }
+
+    #[test]
+    fn the_mean_of_turn_ratios_averages_each_ratio() {
+        let r = |x: f64| TurnErrorRatios {
+            during_real: x,
+            during_predicted: 2.0 * x,
+            after_real: 3.0 * x,
+            after_predicted: 4.0 * x,
+        };
+        assert_eq!(TurnErrorRatios::mean(&[r(1.0), r(2.0), r(6.0)]), Some(r(3.0)));
+        assert_eq!(TurnErrorRatios::mean(&[r(1.5)]), Some(r(1.5)));
+        assert_eq!(TurnErrorRatios::mean(&[]), None);
     }
 }

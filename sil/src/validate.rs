@@ -1,5 +1,6 @@
 //! `sil validate`: every scenario that reproduces a thesis figure, against the thesis.
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::run::{run, RunError, RunOptions};
@@ -390,37 +391,41 @@ pub fn wind_estimation_checks(s: &Summary, scenario: &'static str, thesis_max_mp
     ]
 }
 
-/// The §13.1.3.3 maneuver in the thesis' set-up (`wind_estimation_maneuver_point_mass`:
-/// the point mass 3.9 in the 50° bank of 13.32 from 500 s to 1500 s) against its straight
-/// twin: both errors rise at the start of the turn and are back after it.
+/// A §13.1.3.3 maneuver against its straight twin (`ratios`, turning ÷ straight): both
+/// errors rise at the start of the turn (13.14 by at least `predicted_rise`, the real
+/// error by at least `real_rise`) and are back after it, at equal altitude.
 #[must_use]
-pub fn maneuver_checks(ratios: Option<TurnErrorRatios>) -> Vec<Check> {
-    const SCENARIO: &str = "wind_estimation_maneuver_point_mass";
+pub fn maneuver_checks(
+    scenario: &'static str,
+    ratios: Option<TurnErrorRatios>,
+    predicted_rise: f64,
+    real_rise: f64,
+) -> Vec<Check> {
     vec![
         check(
             "§13.1.3.3",
             "bank 500–700 s: 13.14 error ÷ straight twin",
-            SCENARIO,
+            scenario,
             f64::NAN,
             ratios.map(|r| r.during_predicted),
-            1.03,
+            predicted_rise,
             "ge",
             "",
         ),
         check(
             "§13.1.3.3",
             "bank 500–700 s: real error ÷ straight twin",
-            SCENARIO,
+            scenario,
             f64::NAN,
             ratios.map(|r| r.during_real),
-            1.03,
+            real_rise,
             "ge",
             "",
         ),
         check(
             "§13.1.3.3",
             "after: 13.14 error ÷ twin, same altitude",
-            SCENARIO,
+            scenario,
             1.0,
             ratios.map(|r| r.after_predicted),
             0.02,
@@ -430,7 +435,7 @@ pub fn maneuver_checks(ratios: Option<TurnErrorRatios>) -> Vec<Check> {
         check(
             "§13.1.3.3",
             "after: real error ÷ twin, same altitude",
-            SCENARIO,
+            scenario,
             1.0,
             ratios.map(|r| r.after_real),
             0.05,
@@ -475,6 +480,49 @@ pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec
             "%",
         ),
     ]
+}
+
+/// [s] The window at the start of the §13.1.3.3 turn (t0 ≤ t < t1) where both errors rise.
+const TURN_WINDOW_S: (f64, f64) = (500.0, 700.0);
+/// [s] A window after the §13.1.3.3 turn, compared with the straight twin at equal altitude.
+const AFTER_TURN_WINDOW_S: (f64, f64) = (2000.0, 3000.0);
+/// Seeds over which the 9-DOF maneuver's ratios are averaged.
+const NINE_DOF_MANEUVER_SEEDS: u64 = 6;
+
+/// The mean [`TurnErrorRatios`] of `wind_estimation_maneuver` against
+/// `wind_estimation_drift` over seeds `seed` … `seed + 5`, each flown to 3100 s (past the
+/// after-turn window) in one thread, the flights in parallel on the available cores.
+fn nine_dof_maneuver_ratios(seed: u64) -> Result<Option<TurnErrorRatios>, ValidateError> {
+    let load = |name: &str| -> Result<scenario::LoadedScenario, ValidateError> {
+        let mut sc = scenario::load(name).map_err(ValidateError::Scenario)?;
+        sc.scenario.stop.max_time_s = AFTER_TURN_WINDOW_S.1 + 100.0;
+        Ok(sc)
+    };
+    let (straight, turning) = (load("wind_estimation_drift")?, load("wind_estimation_maneuver")?);
+    let fly = |sc: &scenario::LoadedScenario, seed: u64| {
+        run(
+            sc,
+            &RunOptions {
+                seed,
+                out: None,
+                progress: false,
+                single_thread: true,
+                pil: None,
+                stop: None,
+            },
+        )
+        .map(|out| out.series)
+        .map_err(ValidateError::Run)
+    };
+    let seeds: Vec<u64> = (0..NINE_DOF_MANEUVER_SEEDS).map(|k| seed.wrapping_add(k)).collect();
+    let pairs = seeds
+        .par_iter()
+        .map(|&s| -> Result<Option<TurnErrorRatios>, ValidateError> {
+            let (a, b) = rayon::join(|| fly(&straight, s), || fly(&turning, s));
+            Ok(turn_error_ratios(&a?, &b?, TURN_WINDOW_S, AFTER_TURN_WINDOW_S))
+        })
+        .collect::<Result<Option<Vec<TurnErrorRatios>>, ValidateError>>()?;
+    Ok(pairs.and_then(|p| TurnErrorRatios::mean(&p)))
 }
 
 /// Fly every validation scenario and compare.
@@ -527,15 +575,31 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
         "wind_estimation_gust",
         1.6,
     ));
+    // The thesis' set-up: the point mass 3.9 in the 50° bank of 13.32 from 500 s to 1500 s,
+    // against the same point mass flying straight.
     let turning = load("wind_estimation_maneuver_point_mass")?;
     let mut straight = turning.clone();
     straight.scenario.plant.point_mass.bank_profile.clear();
-    checks.extend(maneuver_checks(turn_error_ratios(
-        &fly_scenario(&straight)?.series,
-        &fly_scenario(&turning)?.series,
-        (500.0, 700.0),
-        (2000.0, 3000.0),
-    )));
+    checks.extend(maneuver_checks(
+        "wind_estimation_maneuver_point_mass",
+        turn_error_ratios(
+            &fly_scenario(&straight)?.series,
+            &fly_scenario(&turning)?.series,
+            TURN_WINDOW_S,
+            AFTER_TURN_WINDOW_S,
+        ),
+        1.03,
+        1.03,
+    ));
+    // The 9-DOF vehicle's banked turn against the straight `wind_estimation_drift`: its
+    // real error rises less than one run's noise over the window, so the rows are the mean
+    // of six seeds (`seed` … `seed + 5`), as `make test` asserts.
+    checks.extend(maneuver_checks(
+        "wind_estimation_maneuver (6 seeds)",
+        nine_dof_maneuver_ratios(seed)?,
+        1.02,
+        1.01,
+    ));
     checks.extend(prediction_density_checks(
         &fly("wind_prediction")?,
         &fly("density_estimation")?,
