@@ -1,7 +1,9 @@
 //! Every rate of the system, in one place.
 //!
 //! The fsw tick is the lockstep unit: the plant integrates `PLANT_SUBSTEPS_PER_TICK`
-//! fixed steps per fsw tick and every sensor rate divides the fsw rate.
+//! fixed steps per fsw tick (with the fast payload attitude loop,
+//! `PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK` per attitude sub-tick) and every sensor rate
+//! divides the fsw rate.
 
 /// [Hz] Flight-software tick rate (guidance, control, estimation run once per tick).
 /// 100 Hz makes the thesis' yaw-rate bandwidth ω_r = 100 rad/s a deadbeat discrete
@@ -12,7 +14,10 @@ pub const FSW_DT_S: f64 = 1.0 / FSW_RATE_HZ as f64;
 /// [µs] Flight-software tick period.
 pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
 /// Plant integration steps per fsw tick (plant step = `FSW_DT_S / PLANT_SUBSTEPS_PER_TICK`).
-pub const PLANT_SUBSTEPS_PER_TICK: u32 = 2;
+/// One RK4 step of 10 ms: the 9-DOF model's fastest eigenvalue (−34 rad/s) and the
+/// motors' (−71 rad/s) give |λ|·h ≤ 0.71, inside RK4's stability boundary (2.8), and
+/// halving the step moves no summary quantity of the thesis scenarios by 0.1 %.
+pub const PLANT_SUBSTEPS_PER_TICK: u32 = 1;
 /// [Hz] Plant fixed-step integration rate.
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
 /// [Hz] Payload gyro sample rate.
@@ -20,16 +25,19 @@ pub const GYRO_RATE_HZ: u32 = 100;
 /// [Hz] Rate of the fast payload attitude loop (`[fsw.attitude] fast_loop = true`): the
 /// plant samples the payload gyro and the fsw answers with a payload torque at this rate,
 /// on `ATTITUDE_SUBTICKS_PER_TICK − 1` attitude sub-ticks between two fsw ticks (each
-/// closed by its own `TickSync`, whose time is not a multiple of `FSW_DT_US`). It equals
-/// the plant's integration rate, so every plant step flies a fresh torque: at 100 Hz a
-/// gust kick grows the payload rate for a whole tick before the law can answer it.
-pub const ATTITUDE_FAST_RATE_HZ: u32 = PLANT_RATE_HZ;
+/// closed by its own `TickSync`, whose time is not a multiple of `FSW_DT_US`). The plant
+/// then steps at this rate (`PLANT_FAST_LOOP_RATE_HZ`), so every plant step flies a fresh
+/// torque: at 100 Hz a gust kick grows the payload rate for a whole tick before the law
+/// can answer it.
+pub const ATTITUDE_FAST_RATE_HZ: u32 = 200;
 /// Attitude-loop periods per fsw tick in the fast loop (the first is the fsw tick itself).
 pub const ATTITUDE_SUBTICKS_PER_TICK: u32 = ATTITUDE_FAST_RATE_HZ / FSW_RATE_HZ;
 /// [µs] Period of the fast payload attitude loop.
 pub const ATTITUDE_FAST_DT_US: u64 = 1_000_000 / ATTITUDE_FAST_RATE_HZ as u64;
 /// Plant integration steps per attitude sub-tick in the fast loop.
-pub const PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK: u32 = PLANT_RATE_HZ / ATTITUDE_FAST_RATE_HZ;
+pub const PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK: u32 = 1;
+/// [Hz] Plant fixed-step integration rate with the fast payload attitude loop.
+pub const PLANT_FAST_LOOP_RATE_HZ: u32 = ATTITUDE_FAST_RATE_HZ * PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK;
 /// [Hz] Canopy and payload attitude/rate sample rate.
 pub const ATTITUDE_RATE_HZ: u32 = 100;
 /// [Hz] Navigation fix (position, ground velocity) rate.
@@ -78,7 +86,7 @@ pub const fn is_due(time_us: u64, rate_hz: u32) -> bool {
 const _: () = {
     assert!(PLANT_RATE_HZ.is_multiple_of(FSW_RATE_HZ));
     assert!(ATTITUDE_FAST_RATE_HZ.is_multiple_of(FSW_RATE_HZ));
-    assert!(PLANT_RATE_HZ.is_multiple_of(ATTITUDE_FAST_RATE_HZ));
+    assert!(PLANT_FAST_LOOP_RATE_HZ.is_multiple_of(PLANT_RATE_HZ));
     assert!(1_000_000 % ATTITUDE_FAST_RATE_HZ == 0);
     assert!(FSW_RATE_HZ.is_multiple_of(GYRO_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(ATTITUDE_RATE_HZ));

@@ -905,6 +905,10 @@ fn rate_constants_are_consistent() {
         rates::PLANT_RATE_HZ,
         rates::FSW_RATE_HZ * rates::PLANT_SUBSTEPS_PER_TICK
     );
+    assert_eq!(
+        rates::PLANT_FAST_LOOP_RATE_HZ,
+        rates::FSW_RATE_HZ * rates::ATTITUDE_SUBTICKS_PER_TICK * rates::PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK
+    );
     for rate in [
         rates::GYRO_RATE_HZ,
         rates::ATTITUDE_RATE_HZ,

@@ -106,6 +106,7 @@ pub fn rates_table() -> Vec<(String, String)> {
         ATTITUDE_SUBTICKS_PER_TICK,
         ATTITUDE_FAST_DT_US,
         PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK,
+        PLANT_FAST_LOOP_RATE_HZ,
         ATTITUDE_RATE_HZ,
         NAV_FIX_RATE_HZ,
         AIR_DATA_RATE_HZ,

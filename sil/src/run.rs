@@ -9,9 +9,10 @@
 //! 3. the plant thread decodes the command, holds it, and integrates
 //!    `PLANT_SUBSTEPS_PER_TICK` fixed steps to t_{k+1}.
 //!
-//! With the fast payload attitude loop (`TickSchedule`) the plant stops after each of
-//! its steps within the tick: at each attitude sub-tick it sends a payload gyro sample and
-//! a `TickSync`, and holds the payload torque that comes back.
+//! With the fast payload attitude loop (`TickSchedule`) the plant steps at the attitude
+//! rate (`PLANT_FAST_LOOP_RATE_HZ`) and stops after each step within the tick: at each
+//! attitude sub-tick it sends a payload gyro sample and a `TickSync`, and holds the
+//! payload torque that comes back.
 //!
 //! Each side blocks on the other, so the sequence of frames — and so the log — depends
 //! only on the scenario and the seed, never on thread timing. The fsw's compute time is
@@ -429,6 +430,11 @@ impl TickSchedule {
         }
     }
 
+    /// [s] The plant's integration step under this schedule.
+    pub(crate) fn plant_dt_s(&self) -> f64 {
+        1.0 / f64::from(FSW_RATE_HZ * self.exchanges_per_tick * self.plant_steps_per_exchange)
+    }
+
     /// Sensor set-up for this schedule (the gyro's sample period).
     pub(crate) fn configure(&self, sensors: &mut Sensors) {
         if self.exchanges_per_tick > 1 {
@@ -488,9 +494,8 @@ fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::Encod
 pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput, RunError> {
     let wall = Instant::now();
     let sc = &scenario.scenario;
-    let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
-    let plant = Plant::new(&sc.plant, &sc.initial, options.seed, plant_dt)?;
     let schedule = TickSchedule::for_fsw(&sc.fsw);
+    let plant = Plant::new(&sc.plant, &sc.initial, options.seed, schedule.plant_dt_s())?;
     let mut sensors = Sensors::new(&sc.plant.sensors, options.seed);
     schedule.configure(&mut sensors);
     let fsw_config = sc.fsw.clone();
@@ -506,7 +511,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         origin = %scenario.origin,
         seed = options.seed,
         fsw_rate_hz = FSW_RATE_HZ,
-        plant_step_s = plant_dt,
+        plant_step_s = schedule.plant_dt_s(),
         max_time_s = sc.stop.max_time_s,
         log = ?options.out,
         "starting run"

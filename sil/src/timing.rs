@@ -8,7 +8,7 @@
 use std::time::Instant;
 
 use fsw::{Fsw, InputAssembler};
-use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ, PLANT_SUBSTEPS_PER_TICK};
+use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ};
 use plant::{Plant, Sensors};
 
 use crate::run::{RunError, TickSchedule};
@@ -36,10 +36,9 @@ pub struct StepTiming {
 /// Fly `scenario` with `seed` and time every fsw step.
 pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming, RunError> {
     let sc = &scenario.scenario;
-    let plant_dt = 1.0 / f64::from(FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK);
-    let mut plant = Plant::new(&sc.plant, &sc.initial, seed, plant_dt)?;
-    let mut sensors = Sensors::new(&sc.plant.sensors, seed);
     let schedule = TickSchedule::for_fsw(&sc.fsw);
+    let mut plant = Plant::new(&sc.plant, &sc.initial, seed, schedule.plant_dt_s())?;
+    let mut sensors = Sensors::new(&sc.plant.sensors, seed);
     schedule.configure(&mut sensors);
     let mut fsw = Fsw::new(&sc.fsw).map_err(RunError::FswConfig)?;
     let mut assembler = InputAssembler::new();
