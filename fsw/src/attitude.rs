@@ -22,7 +22,7 @@
 //!     lockstep): poles eig(Φ − Γ·K);
 //! (b) plus one tick of computation delay, u_k = −K·x_{k−1}: poles eig([[Φ, Γ], [−K, 0]]).
 //! The thesis roll gains give a largest pole radius of 20.7 (a) and 4.66 (b) at 100 Hz, still
-//! 9.8 (a) at the plant's 200 Hz (|1 − c·T/I| < 1 needs T < 0.93 ms); the thesis yaw gains
+//! 9.8 (a) at the fast loop's 200 Hz (|1 − c·T/I| < 1 needs T < 0.93 ms); the thesis yaw gains
 //! (1000/1000) give 0.990 (a) but 1.098 (b). No rate in the system makes them stable, so
 //! [`AttitudeLawParams::discrete_ideal_torque`] is a discrete redesign for the 100 Hz tick
 //! that keeps the thesis' pointing requirement (|α_x|, |α_y| ≤ 2.5 mrad, rates ≤ 3 mrad/s,
@@ -53,7 +53,7 @@
 //! rings at its 38 rad/s crossover (through the 27° lag of the 10 Hz low-pass): measured on
 //! every plant step the payload rate peaks at 6.7 mrad/s in `gust_attitude`, over the
 //! 3 mrad/s bar. With `fast_loop` the law runs on every payload gyro sample at
-//! `interfaces::rates::ATTITUDE_FAST_RATE_HZ` = 200 Hz (the plant's step), on the gyro rate
+//! `interfaces::rates::ATTITUDE_FAST_RATE_HZ` = 200 Hz (the plant then steps at this rate), on the gyro rate
 //! itself (`rate_input = gyro`: its white noise is 0.0045 mrad/s, the low-pass is not
 //! needed against it); [`AttitudeLawParams::fast_loop_ideal_torque`] is the design for it:
 //! K_d = 1500 N·m·s/rad (K_d·T/I = 0.90, close to deadbeat on the rate), K_p = 30000 N·m/rad
@@ -462,7 +462,7 @@ mod tests {
         assert!(fast < 0.5 * tick, "{fast} vs {tick}");
     }
 
-    /// Fly one axis of I·θ̈ = τ − k_p·θ + d at 200 Hz (the plant rate) with the law at
+    /// Fly one axis of I·θ̈ = τ − k_p·θ + d at 200 Hz (finer than the law) with the law at
     /// 100 Hz, optionally delayed one tick; returns the history (t, θ, ω, τ).
     fn fly_axis(
         p: &AttitudeLawParams,

@@ -55,7 +55,8 @@ pub struct Summary {
     /// to the right of the initial direction).
     pub touchdown_lateral_m: Option<f64>,
     /// [deg] largest |ψ_c − ψ_P| once settled: more than `YAW_SETTLE_S` after the last
-    /// change of the heading command (null without a heading law).
+    /// change of the heading command beyond `HEADING_CMD_BAND_DEG` (null without a heading
+    /// law).
     pub yaw_tracking_error_max_deg: Option<f64>,
     /// [m] diameter of the last full turn before the end of the flight (largest distance
     /// between two points of it); null if the canopy did not turn a full circle.
@@ -71,7 +72,8 @@ pub struct Summary {
     /// [V] largest |supply voltage| applied, either motor.
     pub max_supply_voltage_v: f64,
     /// Sign changes of the applied supply voltage, both motors, counted while settled
-    /// (no heading command, or more than `YAW_SETTLE_S` after its last change).
+    /// (no heading command, or more than `YAW_SETTLE_S` after its last change beyond
+    /// `HEADING_CMD_BAND_DEG`).
     pub voltage_sign_changes: u64,
     /// The most settled sign changes (both motors) inside any window of
     /// `VOLTAGE_WINDOW_S` = 100 s: the chatter bar (< 20) holds for every 100 s, not only
@@ -153,6 +155,11 @@ pub const VOLTAGE_LIMIT_FRACTION: f64 = 0.999;
 /// [s] a heading command counts as settled this long after it last changed.
 pub const YAW_SETTLE_S: f64 = 200.0;
 
+/// [deg] a heading command counts as changed when it leaves this band around its value at
+/// its last change: a step of a heading profile always does, while the slowly varying
+/// command of the crab law (which follows the estimated wind) settles inside it.
+pub const HEADING_CMD_BAND_DEG: f64 = 1.0;
+
 /// Running statistics: [`Accumulator::add_tick`] once per fsw tick,
 /// [`Accumulator::add`] once per recorded truth sample.
 #[derive(Debug, Clone, Default)]
@@ -222,8 +229,9 @@ impl Accumulator {
             self.saturated_ticks += 1;
         }
         let cmd = f64::from(t.heading_cmd_rad).to_degrees();
+        let within_band = |reference: Option<f64>| reference.is_some_and(|r| (cmd - r).abs() <= HEADING_CMD_BAND_DEG);
         let settled = !cmd.is_finite()
-            || (self.heading_cmd_deg == Some(cmd) && time_s - self.heading_cmd_changed_s >= YAW_SETTLE_S);
+            || (within_band(self.heading_cmd_deg) && time_s - self.heading_cmd_changed_s >= YAW_SETTLE_S);
         if settled {
             self.settled_ticks += 1;
         }
@@ -250,7 +258,7 @@ impl Accumulator {
                 self.saturated_ticks_max_window = self.saturated_ticks_max_window.max(n);
             }
         }
-        if cmd.is_finite() && self.heading_cmd_deg != Some(cmd) {
+        if cmd.is_finite() && !within_band(self.heading_cmd_deg) {
             self.heading_cmd_deg = Some(cmd);
             self.heading_cmd_changed_s = time_s;
         }
@@ -711,6 +719,44 @@ mod estimation_tests {
             .collect();
         // At 100 s the event at 0 s has left the window (it covers (t − 100, t]).
         assert_eq!(counts, [1, 2, 3, 4, 4, 3, 1]);
+    }
+
+    /// Settled seconds and settled voltage sign changes of 1000 s of ticks at 10 Hz with
+    /// the heading command `cmd_deg(t)` and a supply voltage that reverses every second.
+    fn settled_under(cmd_deg: impl Fn(f64) -> f64) -> (f64, u64) {
+        let mut acc = Accumulator::default();
+        for k in 0..10_000u64 {
+            let t = k as f64 * 0.1;
+            let telemetry = interfaces::FswTelemetry {
+                header: interfaces::Header {
+                    seq: k as u32,
+                    time_us: k * 100_000,
+                },
+                heading_cmd_rad: cmd_deg(t).to_radians() as f32,
+                ..Default::default()
+            };
+            let v = if k % 20 < 10 { 0.05 } else { -0.05 };
+            acc.add_tick(&telemetry, [v, v], 0.1, true);
+        }
+        let (changes, _, settled) = acc.voltage_activity(0.1);
+        (settled, changes)
+    }
+
+    #[test]
+    fn a_heading_command_settles_200_s_after_it_last_left_its_band() {
+        // A step at 300 s: settled from 200 to 300 s and from 500 s on.
+        let (settled, changes) = settled_under(|t| if t < 300.0 { 0.0 } else { 180.0 });
+        assert!((settled - 600.0).abs() < 0.2, "{settled}");
+        // Two motors, one reversal a second each, over the settled time.
+        assert!(changes.abs_diff(1200) <= 4, "{changes}");
+        // A command drifting by 0.002 °/s (the crab law following a slowly varying wind)
+        // stays in its ±1° band for 500 s at a time: settled 300 s of every 500 s.
+        let (settled, _) = settled_under(|t| 0.002 * t);
+        assert!((settled - 600.0).abs() < 0.2, "{settled}");
+        // A command that keeps turning (1 °/s) never settles.
+        assert_eq!(settled_under(|t| t).0, 0.0);
+        // No heading command (NaN): every tick counts as settled.
+        assert!((settled_under(|_| f64::NAN).0 - 1000.0).abs() < 0.2);
     }
 
     #[test]

@@ -451,7 +451,7 @@ pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec
     vec![
         check(
             "Fig. 13.12",
-            "max forward-prediction error (thesis ≈ 20, ≤ 25)",
+            "max forward-prediction error (thesis ≈ 20)",
             "wind_prediction",
             20.0,
             prediction.wind_prediction_error_max_pct,
