@@ -121,10 +121,8 @@ fn one_thread_and_two_threads_give_the_same_log_and_summary() {
             &sil::run::RunOptions {
                 seed: 7,
                 out: Some(inline_log.clone()),
-                progress: false,
                 single_thread: true,
-                pil: None,
-                stop: None,
+                ..sil::run::RunOptions::default()
             },
         )
         .unwrap();

@@ -51,11 +51,8 @@ fn fly_seeds(sc: &sil::scenario::LoadedScenario, seeds: &[u64]) -> Vec<Series> {
             sc,
             &sil::run::RunOptions {
                 seed,
-                out: None,
-                progress: false,
                 single_thread: true,
-                pil: None,
-                stop: None,
+                ..sil::run::RunOptions::default()
             },
         )
         .unwrap_or_else(|e| panic!("{e}"))

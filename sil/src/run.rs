@@ -54,8 +54,9 @@ pub struct RunOptions {
     /// Show a progress bar on the terminal (hidden when stderr is not a terminal).
     pub progress: bool,
     /// Alternate plant and fsw in the calling thread instead of two threads joined by
-    /// channels: the same frames in the same order, so the same log and summary. For
-    /// campaigns that run one flight per core.
+    /// channels, handing the in-process fsw the messages without their frames: the same
+    /// messages in the same order, so the same log and summary. For campaigns that run one
+    /// flight per core.
     pub single_thread: bool,
     /// Processor in the loop: fly the fsw firmware under QEMU instead of the in-process
     /// fsw ([`crate::pil`]).

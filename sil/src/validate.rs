@@ -504,11 +504,8 @@ fn nine_dof_maneuver_ratios(seed: u64) -> Result<Option<TurnErrorRatios>, Valida
             sc,
             &RunOptions {
                 seed,
-                out: None,
-                progress: false,
                 single_thread: true,
-                pil: None,
-                stop: None,
+                ..RunOptions::default()
             },
         )
         .map(|out| out.series)
