@@ -100,4 +100,29 @@ impl FswConfig {
         self.attitude.validate()?;
         Ok(())
     }
+
+    /// [`FswConfig::validate`], and on success the proof of it that the infallible
+    /// constructor [`crate::Fsw::from_valid`] takes.
+    pub fn validated(&self) -> Result<ValidConfig<'_>, ConfigError> {
+        self.validate()?;
+        Ok(ValidConfig(self))
+    }
+}
+
+/// A configuration that has passed [`FswConfig::validate`] (only
+/// [`FswConfig::validated`] makes one).
+///
+/// With it the fsw is built by an infallible constructor, so that a flight computer can
+/// build the state (≈ 11 kB) straight into its static storage: a fallible constructor
+/// returns the whole state inside a `Result`, and every `?` on the way holds another
+/// copy on the stack.
+#[derive(Debug, Clone, Copy)]
+pub struct ValidConfig<'a>(&'a FswConfig);
+
+impl<'a> ValidConfig<'a> {
+    /// The configuration.
+    #[must_use]
+    pub fn get(&self) -> &'a FswConfig {
+        self.0
+    }
 }

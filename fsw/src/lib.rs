@@ -26,7 +26,7 @@ pub mod ingest;
 pub mod model;
 pub mod nav;
 
-pub use config::{ConfigError, FswConfig};
+pub use config::{ConfigError, FswConfig, ValidConfig};
 pub use ingest::{FswInputs, InputAssembler};
 
 use interfaces::{
@@ -99,23 +99,32 @@ pub struct Fsw {
 impl Fsw {
     /// Build the flight software from a configuration, checking it first.
     pub fn new(config: &FswConfig) -> Result<Self, ConfigError> {
-        config.validate()?;
-        Ok(Self {
+        Ok(Self::from_valid(config.validated()?))
+    }
+
+    /// Build the flight software from a configuration checked beforehand. Infallible, so
+    /// that a flight computer can write the state straight into its static storage
+    /// (`MaybeUninit::write`) instead of holding copies of it on the start-up stack.
+    #[must_use]
+    #[inline(always)]
+    pub fn from_valid(config: ValidConfig<'_>) -> Self {
+        let config = config.get();
+        Self {
             config: config.clone(),
             guidance: guidance::Guidance::new(model::OnboardModel::new(&config.vehicle)),
             mode: FswMode::Init,
             nav: nav::Navigator::new(),
-            atmosphere: estimation::AtmosphereEstimator::new(
+            atmosphere: estimation::AtmosphereEstimator::with_checked_params(
                 &config.wind_estimation,
                 &config.wind_prediction,
                 &config.density,
-            )?,
+            ),
             shaper: control::CommandShaper::new(),
             seq: 0,
             last_tick_time_us: None,
             last: FswOutputs::default(),
             r_cp_canopy_body_m: model::OnboardModel::new(&config.vehicle).r_cp_m().into(),
-        })
+        }
     }
 
     /// Back to the state right after [`Fsw::new`].

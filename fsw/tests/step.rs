@@ -141,6 +141,27 @@ fn same_inputs_give_bit_identical_outputs_and_reset_restarts() {
     assert_eq!(oa, bytes(&run(&mut b)));
     a.reset();
     assert_eq!(oa, bytes(&run(&mut a)));
+    // The infallible constructor of a checked configuration builds the same fsw.
+    let mut c = Fsw::from_valid(FswConfig::default().validated().unwrap());
+    assert_eq!(oa, bytes(&run(&mut c)));
+}
+
+#[test]
+fn a_bad_estimator_parameter_is_refused_before_anything_is_built() {
+    // The estimators' own parameters are checked by `FswConfig::validate`, so
+    // `validated()` (and with it `Fsw::new`) refuses them with their key.
+    let mut config = FswConfig::default();
+    config.density.mass_kg = -1.0;
+    assert_eq!(config.validated().err().unwrap().key, "fsw.density.mass_kg");
+    assert_eq!(Fsw::new(&config).err().unwrap().key, "fsw.density.mass_kg");
+    let mut config = FswConfig::default();
+    config.wind_prediction.update_times_s.clear();
+    config.wind_prediction.update_times_s.push(5.0).unwrap();
+    config.wind_prediction.update_times_s.push(1.0).unwrap();
+    assert_eq!(
+        Fsw::new(&config).err().unwrap().key,
+        "fsw.wind_prediction.update_times_s"
+    );
 }
 
 #[test]

@@ -32,6 +32,7 @@
 #![no_main]
 
 use core::fmt::Write as _;
+use core::mem::MaybeUninit;
 
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio, nr, syscall};
@@ -260,14 +261,20 @@ fn start_up(host: Host) -> State {
         fatal(format_args!("singleton"))
     };
     let (config, panic_after) = read_config(host, config_buf);
-    let fsw = match Fsw::new(&config) {
-        Ok(fsw) => fsw,
+    let valid = match config.validated() {
+        Ok(valid) => valid,
         Err(e) => fatal(format_args!("invalid configuration: {e}")),
     };
+    // The fsw state (≈ 11 kB) is written straight into its static: built on the stack
+    // and moved there, it would hold the start-up stack at ≈ 23 kB.
+    let Some(fsw_slot) = cortex_m::singleton!(: MaybeUninit<Fsw> = MaybeUninit::uninit()) else {
+        fatal(format_args!("singleton"))
+    };
+    let fsw = fsw_slot.write(Fsw::from_valid(valid));
     drop(config);
-    let state = cortex_m::singleton!(: (Fsw, InputAssembler, FrameSplitter) =
-        (fsw, InputAssembler::new(), FrameSplitter::new()));
-    let Some((fsw, assembler, splitter)) = state else {
+    let state = cortex_m::singleton!(: (InputAssembler, FrameSplitter) =
+        (InputAssembler::new(), FrameSplitter::new()));
+    let Some((assembler, splitter)) = state else {
         fatal(format_args!("singleton"))
     };
     let bufs = cortex_m::singleton!(: ([u8; RX_CHUNK], [u8; TX_LEN]) =

@@ -242,7 +242,10 @@ impl DensityEkf {
         Ok(Self::initial(params))
     }
 
-    fn initial(params: &DensityEkfParams) -> Self {
+    /// [`DensityEkf::new`] for parameters already checked (part of a validated
+    /// [`crate::FswConfig`]): the filter at its initial conditions.
+    #[inline(always)]
+    pub(crate) fn initial(params: &DensityEkfParams) -> Self {
         Self {
             window: [Sample::default(); MAX_WINDOW_SAMPLES],
             head: 0,

@@ -37,15 +37,29 @@ impl AtmosphereEstimator {
         prediction: &WindPredictorParams,
         density: &DensityEkfParams,
     ) -> Result<Self, ConfigError> {
-        Ok(Self {
-            wind: WindEstimator::new(wind)?,
-            density: DensityEkf::new(density)?,
+        wind.validate()?;
+        prediction.validate()?;
+        density.validate()?;
+        Ok(Self::with_checked_params(wind, prediction, density))
+    }
+
+    /// [`AtmosphereEstimator::new`] for parameters already checked (part of a validated
+    /// [`crate::FswConfig`]).
+    #[inline(always)]
+    pub(crate) fn with_checked_params(
+        wind: &WindEstimatorParams,
+        prediction: &WindPredictorParams,
+        density: &DensityEkfParams,
+    ) -> Self {
+        Self {
+            wind: WindEstimator::with_checked_params(wind),
+            density: DensityEkf::initial(density),
             density_params: density.clone(),
-            predictor: WindPredictor::new(prediction)?,
+            predictor: WindPredictor::with_checked_params(prediction),
             last_wind_time_us: None,
             last_wind: WindEstimate::INVALID,
             lever_arm_compensation: wind.lever_arm_compensation,
-        })
+        }
     }
 
     /// Back to the state right after [`AtmosphereEstimator::new`].

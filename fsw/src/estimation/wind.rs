@@ -251,13 +251,19 @@ impl WindEstimator {
     /// Build the estimator, checking the parameters first.
     pub fn new(params: &WindEstimatorParams) -> Result<Self, ConfigError> {
         params.validate()?;
-        Ok(Self {
+        Ok(Self::with_checked_params(params))
+    }
+
+    /// [`WindEstimator::new`] for parameters already checked (part of a validated
+    /// [`crate::FswConfig`]).
+    pub(crate) fn with_checked_params(params: &WindEstimatorParams) -> Self {
+        Self {
             params: *params,
             state: None,
             pending_dt_s: 0.0,
             rejected: 0,
             last: WindEstimate::INVALID,
-        })
+        }
     }
 
     /// Back to the state right after [`WindEstimator::new`].

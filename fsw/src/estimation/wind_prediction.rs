@@ -732,7 +732,14 @@ impl WindPredictor {
     /// Build the predictor, checking the parameters first.
     pub fn new(params: &WindPredictorParams) -> Result<Self, ConfigError> {
         params.validate()?;
-        Ok(Self {
+        Ok(Self::with_checked_params(params))
+    }
+
+    /// [`WindPredictor::new`] for parameters already checked (part of a validated
+    /// [`crate::FswConfig`]).
+    #[inline(always)]
+    pub(crate) fn with_checked_params(params: &WindPredictorParams) -> Self {
+        Self {
             params: params.clone(),
             history: Vec::new(),
             bin: Bin::default(),
@@ -747,7 +754,7 @@ impl WindPredictor {
             snapshot: JobSnapshot::default(),
             update_pending: false,
             last_step_work: 0,
-        })
+        }
     }
 
     /// Back to the state right after [`WindPredictor::new`] (a fit job in progress is dropped).
