@@ -479,9 +479,11 @@ fn cobs_decode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
 /// [`EncodeError::BufferTooSmall`] if the frame does not fit in `buf` (the contents of
 /// `buf` are then unspecified). A `buf` of [`MAX_FRAME_LEN`] bytes always suffices.
 pub fn encode<'a>(msg: &BusMessage, buf: &'a mut [u8]) -> Result<&'a mut [u8], EncodeError> {
-    let mut message = [0u8; MAX_MESSAGE_LEN];
-    let message = postcard::to_slice(msg, &mut message).map_err(|_| EncodeError::Postcard)?;
-    frame_message(message, buf)
+    // The postcard bytes go straight into the body, followed by their CRC.
+    let mut body = [0u8; MAX_BODY_LEN];
+    let area = body.get_mut(..MAX_MESSAGE_LEN).ok_or(EncodeError::Postcard)?;
+    let msg_len = postcard::to_slice(msg, area).map_err(|_| EncodeError::Postcard)?.len();
+    frame_body(&mut body, msg_len, buf)
 }
 
 /// Frame an already postcard-encoded message (`postcard(BusMessage)`, at most
@@ -499,6 +501,16 @@ pub fn frame_message<'a>(message: &[u8], buf: &'a mut [u8]) -> Result<&'a mut [u
         .filter(|_| msg_len <= MAX_MESSAGE_LEN)
         .ok_or(EncodeError::Postcard)?
         .copy_from_slice(message);
+    frame_body(&mut body, msg_len, buf)
+}
+
+/// Append the CRC of the first `msg_len` bytes of `body` (the postcard message) and
+/// COBS-frame the result into `buf`.
+fn frame_body<'a>(
+    body: &mut [u8; MAX_BODY_LEN],
+    msg_len: usize,
+    buf: &'a mut [u8],
+) -> Result<&'a mut [u8], EncodeError> {
     let body_len = msg_len + CRC_LEN;
     let crc = CRC32.checksum(body.get(..msg_len).ok_or(EncodeError::Postcard)?);
     let crc_area: &mut [u8; CRC_LEN] = body

@@ -484,11 +484,13 @@ impl TickSchedule {
     }
 }
 
+/// Append the frame of `msg` to `out`, encoded in place at its end.
 fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::EncodeError> {
-    let mut buf = [0u8; MAX_FRAME_LEN];
-    let frame = wire::encode(msg, &mut buf)?;
-    out.extend_from_slice(frame);
-    Ok(frame.len())
+    let start = out.len();
+    out.resize(start + MAX_FRAME_LEN, 0);
+    let encoded = wire::encode(msg, &mut out[start..]).map(|frame| frame.len());
+    out.truncate(start + encoded.as_ref().map_or(0, |len| *len));
+    encoded
 }
 
 /// Fly `scenario` with `options`; blocks until the run ends.
@@ -715,14 +717,14 @@ impl PlantSide {
         &self.msgs
     }
 
-    /// [`PlantSide::outgoing_messages`] as frames.
-    fn outgoing(&mut self) -> Result<Vec<u8>, RunError> {
-        let msgs = self.outgoing_messages();
-        let mut bytes = Vec::with_capacity(msgs.len() * MAX_FRAME_LEN);
-        for m in msgs {
-            encode_into(m, &mut bytes).map_err(RunError::Encode)?;
+    /// [`PlantSide::outgoing_messages`] as frames, into `bytes` (cleared first; the
+    /// lockstep hands the same buffers back and forth, so a tick allocates nothing).
+    fn outgoing(&mut self, bytes: &mut Vec<u8>) -> Result<(), RunError> {
+        bytes.clear();
+        for m in self.outgoing_messages() {
+            encode_into(m, bytes).map_err(RunError::Encode)?;
         }
-        Ok(bytes)
+        Ok(())
     }
 
     /// [µs] Time of the current exchange.
@@ -842,13 +844,15 @@ fn plant_thread(
     mut from_fsw: LockstepReceiver,
 ) -> Result<PlantEnd, RunError> {
     let mut fly = || -> Result<(), RunError> {
+        // The fsw's reply buffer carries the next tick's frames back to it.
+        let mut bytes = Vec::with_capacity(8 * MAX_FRAME_LEN);
         loop {
-            let bytes = side.outgoing()?;
+            side.outgoing(&mut bytes)?;
             if to_fsw.send(bytes).is_err() {
                 return Err(RunError::Thread("fsw"));
             }
-            let reply = from_fsw.recv().map_err(|_| RunError::Thread("fsw"))?;
-            if side.incoming(&reply)? {
+            bytes = from_fsw.recv().map_err(|_| RunError::Thread("fsw"))?;
+            if side.incoming(&bytes)? {
                 return Ok(());
             }
         }
@@ -883,6 +887,12 @@ impl FswSide {
     /// tick boundary, and return its frames.
     pub(crate) fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
         let mut reply = Vec::with_capacity(2 * MAX_FRAME_LEN);
+        self.handle_into(bytes, &mut reply)?;
+        Ok(reply)
+    }
+
+    /// [`FswSide::handle`], the frames appended to `reply`.
+    fn handle_into(&mut self, bytes: &[u8], reply: &mut Vec<u8>) -> Result<(), RunError> {
         let mut frames = self.splitter.push(bytes);
         while let Some(item) = frames.next_frame() {
             let Ok(frame) = item else {
@@ -895,11 +905,11 @@ impl FswSide {
             };
             if let Some(out) = step_at_boundary(&mut self.assembler, &mut self.fsw, &msg) {
                 for m in out.bus_messages().iter().flatten() {
-                    encode_into(m, &mut reply).map_err(RunError::Encode)?;
+                    encode_into(m, reply).map_err(RunError::Encode)?;
                 }
             }
         }
-        Ok(reply)
+        Ok(())
     }
 
     /// [`FswSide::handle`] without the wire: the plant's messages of one exchange in,
@@ -929,10 +939,15 @@ enum FswEndpoint {
 }
 
 impl FswEndpoint {
-    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
+    /// The reply to `bytes` into `reply` (cleared first).
+    fn handle_into(&mut self, bytes: &[u8], reply: &mut Vec<u8>) -> Result<(), RunError> {
+        reply.clear();
         match self {
-            FswEndpoint::InProcess(side) => side.handle(bytes),
-            FswEndpoint::Pil(link) => link.exchange(bytes).map_err(RunError::Pil),
+            FswEndpoint::InProcess(side) => side.handle_into(bytes, reply),
+            FswEndpoint::Pil(link) => {
+                reply.extend_from_slice(&link.exchange(bytes).map_err(RunError::Pil)?);
+                Ok(())
+            }
         }
     }
 
@@ -950,11 +965,14 @@ fn fsw_thread(
     mut from_plant: LockstepReceiver,
     to_plant: LockstepSender,
 ) -> Result<Option<PilEnd>, RunError> {
+    // The plant's frame buffer of one tick carries the reply of the next back to it.
+    let mut reply = Vec::with_capacity(8 * MAX_FRAME_LEN);
     while let Ok(bytes) = from_plant.recv() {
-        let reply = side.handle(&bytes)?;
+        side.handle_into(&bytes, &mut reply)?;
         if to_plant.send(reply).is_err() {
             break;
         }
+        reply = bytes;
     }
     side.finish()
 }
@@ -968,6 +986,7 @@ fn run_inline(
     mut fsw: FswEndpoint,
 ) -> (Result<PlantEnd, RunError>, Result<Option<PilEnd>, RunError>) {
     let mut reply = Vec::with_capacity(8);
+    let (mut bytes, mut frames) = (Vec::new(), Vec::new());
     let mut fly = || -> Result<(), RunError> {
         loop {
             let landed = match &mut fsw {
@@ -977,8 +996,8 @@ fn run_inline(
                     plant.incoming_messages(&reply)?
                 }
                 FswEndpoint::Pil(_) => {
-                    let bytes = plant.outgoing()?;
-                    let frames = fsw.handle(&bytes)?;
+                    plant.outgoing(&mut bytes)?;
+                    fsw.handle_into(&bytes, &mut frames)?;
                     plant.incoming(&frames)?
                 }
             };
