@@ -247,7 +247,10 @@ fn a_firmware_that_dies_mid_flight_is_a_clear_error_and_the_log_keeps_the_flight
     let log_path = dir.path().join("d.mcap");
     let (child, qemu) = start_pil_run_and_wait(&log_path, Duration::from_secs(1));
     // As a crashed emulator or a firmware gone silent.
-    let killed = Command::new("kill").args(["-KILL", &qemu.to_string()]).status().unwrap();
+    let killed = Command::new("kill")
+        .args(["-KILL", &qemu.to_string()])
+        .status()
+        .unwrap();
     if !killed.success() {
         let (code, err) = stderr_of(child);
         panic!("QEMU (pid {qemu}) was gone before the kill; sil exited with {code:?}:\n{err}");
