@@ -1,7 +1,9 @@
 //! Flight software of the Titan parafoil: `no_std`, no allocation, `f32`.
 //!
 //! Shape (one per component, see `shared/CONVENTIONS.md`): a documented, validated
-//! [`FswConfig`]; [`Fsw::new`] checks it; [`Fsw::step`] is pure and deterministic — the
+//! [`FswConfig`]; [`Fsw::new`] checks it (or [`FswConfig::validated`], then the infallible
+//! [`Fsw::from_valid`], which a flight computer writes straight into a static);
+//! [`Fsw::step`] is pure and deterministic — the
 //! same inputs and state give the same outputs on every target — and takes its time from
 //! the [`interfaces::TickSync`] in the inputs, never from a clock.
 //!
