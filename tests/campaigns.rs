@@ -26,7 +26,7 @@ fn campaign(name: &str, dir: &Path) -> (serde_json::Value, String) {
     (agg, std::fs::read_to_string(dir.join("curves.csv")).unwrap())
 }
 
-/// Column `name` of curves.csv, as (time [s], value) rows.
+/// Column `name` of curves.csv, as (time \[s\], value) rows.
 fn curve(curves: &str, name: &str) -> Vec<(f64, f64)> {
     let mut lines = curves.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

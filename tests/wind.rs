@@ -3,10 +3,10 @@
 
 use system_tests::{builtin, fly};
 
-/// [m] the thesis' excursion (Fig. 10.33/10.36: ≈ 100–150 m), in its set-up (advective
+/// \[m\] the thesis' excursion (Fig. 10.33/10.36: ≈ 100–150 m), in its set-up (advective
 /// wind, steps); ours is 145 m.
 const THESIS_EXCURSION_M: std::ops::RangeInclusive<f64> = 100.0..=155.0;
-/// [m] with the wind in the aerodynamics and 60 s ramps the vehicle is pushed less (118 m).
+/// \[m\] with the wind in the aerodynamics and 60 s ramps the vehicle is pushed less (118 m).
 const PHYSICAL_EXCURSION_M: std::ops::RangeInclusive<f64> = 80.0..=155.0;
 
 /// Fly `name`; it must land < 10 m off the track after an excursion inside `excursion_m`.

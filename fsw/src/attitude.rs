@@ -100,11 +100,11 @@ pub enum AttitudeRateInput {
 pub struct AttitudeLawParams {
     /// Actuator. Default `none` (law off).
     pub actuator: AttitudeActuator,
-    /// [rad] desired payload roll φ_d. Default 0, range [−π, π].
+    /// \[rad\] desired payload roll φ_d. Default 0, range [−π, π].
     pub phi_desired_rad: f32,
-    /// [rad] desired payload pitch θ_d (§12.5.2: equilibrium pitch). Default −0.0366, range [−π/2, π/2].
+    /// \[rad\] desired payload pitch θ_d (§12.5.2: equilibrium pitch). Default −0.0366, range [−π/2, π/2].
     pub theta_desired_rad: f32,
-    /// [rad] desired payload yaw ψ_d. Default 0, range [−π, π].
+    /// \[rad\] desired payload yaw ψ_d. Default 0, range [−π, π].
     pub psi_desired_rad: f32,
     /// [N·m/rad] proportional gains k1..k3 (roll, pitch, yaw). Default: discrete design
     /// [12000, 12000, 1000], each in [0, 1e6].

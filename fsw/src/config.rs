@@ -18,7 +18,7 @@ use crate::nav::NavParams;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FswConfig {
-    /// [s] A navigation fix older than this is stale. Default 0.5 (5 fix periods), range (0, 60].
+    /// \[s\] A navigation fix older than this is stale. Default 0.5 (5 fix periods), range (0, 60].
     pub nav_fix_timeout_s: f32,
     /// On-board model of the vehicle used by the NDI law (its own parameters, so the
     /// truth can be dispersed away from it). Defaults: thesis values.

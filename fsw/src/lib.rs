@@ -94,7 +94,7 @@ pub struct Fsw {
     last_tick_time_us: Option<u64>,
     /// The last fsw tick's outputs (repeated, not sent, on attitude sub-ticks).
     last: FswOutputs,
-    /// [m] r_CP of the on-board geometry, canopy body axes (eq. 9.1).
+    /// \[m\] r_CP of the on-board geometry, canopy body axes (eq. 9.1).
     r_cp_canopy_body_m: nalgebra::Vector3<f32>,
 }
 

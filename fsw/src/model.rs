@@ -13,19 +13,19 @@ use crate::config::{check, ConfigError};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleParams {
-    /// [m²] canopy area S. Default 3.14, range (0, 1000].
+    /// \[m²\] canopy area S. Default 3.14, range (0, 1000].
     pub canopy_area_m2: f32,
-    /// [m] span b. Default 3.07, range (0, 100].
+    /// \[m\] span b. Default 3.07, range (0, 100].
     pub span_m: f32,
-    /// [m] chord c. Default 1.02, range (0, 100].
+    /// \[m\] chord c. Default 1.02, range (0, 100].
     pub chord_m: f32,
-    /// [m] thickness t. Default 0.075, range (0, chord).
+    /// \[m\] thickness t. Default 0.075, range (0, chord).
     pub thickness_m: f32,
-    /// [m] arc height a. Default 0.164, range [0, span).
+    /// \[m\] arc height a. Default 0.164, range [0, span).
     pub arc_height_m: f32,
-    /// [m] line length R. Default 1.84, range (0, 100].
+    /// \[m\] line length R. Default 1.84, range (0, 100].
     pub line_length_m: f32,
-    /// [deg] rigging angle μ. Default −12, range [−45, 45].
+    /// \[deg\] rigging angle μ. Default −12, range [−45, 45].
     pub rigging_angle_deg: f32,
     /// [kg/m²] canopy areal density. Default 0.45, range (0, 10].
     pub areal_density_kg_m2: f32,
@@ -33,17 +33,17 @@ pub struct VehicleParams {
     pub payload_distance_ratio: f32,
     /// x_pa / c, aerodynamic centre aft of P (eq. 9.68). Default 0.25, range [0, 1].
     pub aero_centre_chord_fraction: f32,
-    /// [kg] payload mass. Default 200, range (0, 10000].
+    /// \[kg\] payload mass. Default 200, range (0, 10000].
     pub payload_mass_kg: f32,
-    /// [m] payload box [W, D, H]. Default [0.5, 0.5, 0.5].
+    /// \[m\] payload box [W, D, H]. Default [0.5, 0.5, 0.5].
     pub payload_box_m: [f32; 3],
     /// Payload drag coefficient. Default 0.4, range [0, 10].
     pub payload_drag_coefficient: f32,
-    /// [m²] payload reference area. Default 0.25, range [0, 100].
+    /// \[m²\] payload reference area. Default 0.25, range [0, 100].
     pub payload_reference_area_m2: f32,
     /// [m/s²] gravity. Default 1.352, range (0, 30].
     pub gravity_mps2: f32,
-    /// [kg/m³] surface density ρ0 of ρ0·e^(−k·h[km]). Default 5.43, range (0, 100].
+    /// [kg/m³] surface density ρ0 of ρ0·e^(−k·h\[km\]). Default 5.43, range (0, 100].
     pub surface_density_kg_m3: f32,
     /// [1/km] density decay k. Default 0.0512, range [0, 10].
     pub density_decay_per_km: f32,
@@ -196,19 +196,19 @@ impl VehicleParams {
 /// The vehicle state the model is evaluated at (as known on board).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelState {
-    /// [m] altitude of C.
+    /// \[m\] altitude of C.
     pub altitude_m: f32,
-    /// [rad] canopy Euler angles [φ, θ, ψ].
+    /// \[rad\] canopy Euler angles [φ, θ, ψ].
     pub euler_canopy_rad: [f32; 3],
     /// [rad/s] canopy body rates.
     pub omega_canopy_radps: [f32; 3],
-    /// [rad] payload Euler angles.
+    /// \[rad\] payload Euler angles.
     pub euler_payload_rad: [f32; 3],
     /// [rad/s] payload body rates.
     pub omega_payload_radps: [f32; 3],
     /// [m/s] air-relative velocity of P in canopy body axes (from airspeed, α, β).
     pub air_velocity_canopy_body_mps: [f32; 3],
-    /// [rad] canopy heading ψ_P unwrapped (continuous across ±π since the first sample);
+    /// \[rad\] canopy heading ψ_P unwrapped (continuous across ±π since the first sample);
     /// the heading law compares it with the (continuous) heading command.
     pub heading_continuous_rad: f32,
 }
@@ -263,7 +263,7 @@ pub struct OnboardModel {
 }
 
 impl OnboardModel {
-    /// [m] r_CP, joint C → canopy mass centre P, canopy body axes (eq. 9.1).
+    /// \[m\] r_CP, joint C → canopy mass centre P, canopy body axes (eq. 9.1).
     #[must_use]
     pub fn r_cp_m(&self) -> [f32; 3] {
         [self.r_cp.x, self.r_cp.y, self.r_cp.z]

@@ -9,13 +9,13 @@ use crate::Header;
 pub struct ActuatorCommand {
     /// Header; `time_us` is the tick the command was computed for.
     pub header: Header,
-    /// [V] supply voltage of the left and right motor (index 0 = left), used when the
+    /// \[V\] supply voltage of the left and right motor (index 0 = left), used when the
     /// plant flies its motors. Positive reels the line in.
     pub motor_voltage_v: [f32; 2],
-    /// [m] asymmetric deflection δa demanded; the plant applies it directly when it runs
+    /// \[m\] asymmetric deflection δa demanded; the plant applies it directly when it runs
     /// with ideal actuators (thesis ch. 10 set-up). Positive = right line pulled.
     pub delta_a_m: f32,
-    /// [m] symmetric deflection δs demanded (ideal actuators).
+    /// \[m\] symmetric deflection δs demanded (ideal actuators).
     pub delta_s_m: f32,
     /// Command is usable; an invalid command makes the plant hold zero deflection/voltage.
     pub valid: bool,

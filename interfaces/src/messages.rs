@@ -12,12 +12,12 @@ use crate::{
 pub struct Header {
     /// Per-topic sequence number, starting at 0 and incremented by one per message.
     pub seq: u32,
-    /// [µs] Time of validity since release (t = 0), on the lockstep tick grid.
+    /// \[µs\] Time of validity since release (t = 0), on the lockstep tick grid.
     pub time_us: u64,
 }
 
 impl Header {
-    /// [s] Time of validity as seconds (f64).
+    /// \[s\] Time of validity as seconds (f64).
     #[must_use]
     pub fn time_s(&self) -> f64 {
         self.time_us as f64 * 1e-6

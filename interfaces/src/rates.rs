@@ -5,13 +5,13 @@
 //! `PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK` per attitude sub-tick) and every sensor rate
 //! divides the fsw rate.
 
-/// [Hz] Flight-software tick rate (guidance, control, estimation run once per tick).
+/// \[Hz\] Flight-software tick rate (guidance, control, estimation run once per tick).
 /// 100 Hz makes the thesis' yaw-rate bandwidth ω_r = 100 rad/s a deadbeat discrete
 /// loop (ω_r·Δt = 1; above 1 the discrete loop overshoots, at 2 it oscillates).
 pub const FSW_RATE_HZ: u32 = 100;
-/// [s] Flight-software tick period.
+/// \[s\] Flight-software tick period.
 pub const FSW_DT_S: f64 = 1.0 / FSW_RATE_HZ as f64;
-/// [µs] Flight-software tick period.
+/// \[µs\] Flight-software tick period.
 pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
 /// Plant integration steps per fsw tick (plant step = `FSW_DT_S / PLANT_SUBSTEPS_PER_TICK`).
 /// One RK4 step of 10 ms: the 9-DOF model's fastest eigenvalue (−34 rad/s) and the
@@ -19,11 +19,11 @@ pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
 /// halving the step moves no summary figure of the thesis scenarios by 0.1 % except those
 /// near zero (README, "How a run works").
 pub const PLANT_SUBSTEPS_PER_TICK: u32 = 1;
-/// [Hz] Plant fixed-step integration rate.
+/// \[Hz\] Plant fixed-step integration rate.
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;
-/// [Hz] Payload gyro sample rate.
+/// \[Hz\] Payload gyro sample rate.
 pub const GYRO_RATE_HZ: u32 = 100;
-/// [Hz] Rate of the fast payload attitude loop (`[fsw.attitude] fast_loop = true`): the
+/// \[Hz\] Rate of the fast payload attitude loop (`[fsw.attitude] fast_loop = true`): the
 /// plant samples the payload gyro and the fsw answers with a payload torque at this rate,
 /// on `ATTITUDE_SUBTICKS_PER_TICK − 1` attitude sub-ticks between two fsw ticks (each
 /// closed by its own `TickSync`, whose time is not a multiple of `FSW_DT_US`). The plant
@@ -33,41 +33,41 @@ pub const GYRO_RATE_HZ: u32 = 100;
 pub const ATTITUDE_FAST_RATE_HZ: u32 = 200;
 /// Attitude-loop periods per fsw tick in the fast loop (the first is the fsw tick itself).
 pub const ATTITUDE_SUBTICKS_PER_TICK: u32 = ATTITUDE_FAST_RATE_HZ / FSW_RATE_HZ;
-/// [µs] Period of the fast payload attitude loop.
+/// \[µs\] Period of the fast payload attitude loop.
 pub const ATTITUDE_FAST_DT_US: u64 = 1_000_000 / ATTITUDE_FAST_RATE_HZ as u64;
 /// Plant integration steps per attitude sub-tick in the fast loop.
 pub const PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK: u32 = 1;
-/// [Hz] Plant fixed-step integration rate with the fast payload attitude loop.
+/// \[Hz\] Plant fixed-step integration rate with the fast payload attitude loop.
 pub const PLANT_FAST_LOOP_RATE_HZ: u32 = ATTITUDE_FAST_RATE_HZ * PLANT_SUBSTEPS_PER_ATTITUDE_SUBTICK;
-/// [Hz] Canopy and payload attitude/rate sample rate.
+/// \[Hz\] Canopy and payload attitude/rate sample rate.
 pub const ATTITUDE_RATE_HZ: u32 = 100;
-/// [Hz] Navigation fix (position, ground velocity) rate.
+/// \[Hz\] Navigation fix (position, ground velocity) rate.
 pub const NAV_FIX_RATE_HZ: u32 = 10;
-/// [Hz] Air-data (airspeed, flight-path and heading angles) rate.
+/// \[Hz\] Air-data (airspeed, flight-path and heading angles) rate.
 pub const AIR_DATA_RATE_HZ: u32 = 50;
-/// [Hz] Motor telemetry (pulley angle, current) rate.
+/// \[Hz\] Motor telemetry (pulley angle, current) rate.
 pub const MOTOR_TELEMETRY_RATE_HZ: u32 = 100;
-/// [Hz] Reaction-wheel telemetry (wheel momenta) rate.
+/// \[Hz\] Reaction-wheel telemetry (wheel momenta) rate.
 pub const WHEEL_TELEMETRY_RATE_HZ: u32 = 100;
-/// [Hz] Actuator command rate (one per fsw tick).
+/// \[Hz\] Actuator command rate (one per fsw tick).
 pub const ACTUATOR_COMMAND_RATE_HZ: u32 = FSW_RATE_HZ;
-/// [Hz] Flight-software telemetry rate (one per fsw tick).
+/// \[Hz\] Flight-software telemetry rate (one per fsw tick).
 pub const FSW_TELEMETRY_RATE_HZ: u32 = FSW_RATE_HZ;
-/// [Hz] Navigation-filter telemetry rate (`NavTelemetry`: covariance, payload attitude
+/// \[Hz\] Navigation-filter telemetry rate (`NavTelemetry`: covariance, payload attitude
 /// estimate, gyro bias). The filter runs every tick; its covariance changes on the time
 /// scale of the 10 Hz fix, so a tenth of the ticks carry it.
 pub const NAV_TELEMETRY_RATE_HZ: u32 = 10;
-/// [Hz] Atmosphere-estimation telemetry rate (`AtmosphereTelemetry`: wind, its forward
+/// \[Hz\] Atmosphere-estimation telemetry rate (`AtmosphereTelemetry`: wind, its forward
 /// prediction, density). The estimators run every tick; the filtered wind has a 0.1 Hz
 /// cut-off and the density filter a time scale of minutes.
 pub const ATMOSPHERE_TELEMETRY_RATE_HZ: u32 = 10;
-/// [Hz] Rate at which the SIL records plant truth to the log.
+/// \[Hz\] Rate at which the SIL records plant truth to the log.
 pub const TRUTH_LOG_RATE_HZ: u32 = 10;
 
-/// [Hz] Rate of the JSON mirrors of the fsw messages in a SIL log (for Foxglove; the
+/// \[Hz\] Rate of the JSON mirrors of the fsw messages in a SIL log (for Foxglove; the
 /// postcard channels hold every message).
 pub const JSON_LOG_RATE_HZ: u32 = 5;
-/// [Hz] Rate of the `foxglove.LocationFix` channel of a SIL log.
+/// \[Hz\] Rate of the `foxglove.LocationFix` channel of a SIL log.
 pub const LOCATION_LOG_RATE_HZ: u32 = 1;
 
 /// Number of fsw ticks between two samples of a stream at `rate_hz`.

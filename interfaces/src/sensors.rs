@@ -22,11 +22,11 @@ pub struct GyroSample {
 pub struct AttitudeSample {
     /// Header.
     pub header: Header,
-    /// [rad] canopy Euler angles [φ, θ, ψ] (3-2-1, G → canopy body), ψ in (-π, π].
+    /// \[rad\] canopy Euler angles [φ, θ, ψ] (3-2-1, G → canopy body), ψ in (-π, π].
     pub euler_canopy_rad: [f32; 3],
     /// [rad/s] canopy body frame, canopy angular velocity [p, q, r].
     pub omega_canopy_body_radps: [f32; 3],
-    /// [rad] payload Euler angles [φ, θ, ψ] (3-2-1, G → payload body), ψ in (-π, π].
+    /// \[rad\] payload Euler angles [φ, θ, ψ] (3-2-1, G → payload body), ψ in (-π, π].
     pub euler_payload_rad: [f32; 3],
     /// [rad/s] payload body frame, payload angular velocity [p, q, r].
     pub omega_payload_body_radps: [f32; 3],
@@ -39,11 +39,11 @@ pub struct AttitudeSample {
 pub struct MotorTelemetry {
     /// Header.
     pub header: Header,
-    /// [rad] pulley angle, positive reels the line in; 0 at rigging.
+    /// \[rad\] pulley angle, positive reels the line in; 0 at rigging.
     pub pulley_angle_rad: [f32; 2],
     /// [rad/s] pulley angular rate.
     pub pulley_rate_radps: [f32; 2],
-    /// [A] motor armature current.
+    /// \[A\] motor armature current.
     pub motor_current_a: [f32; 2],
     /// Sample is usable (false when the plant has no motors in the loop).
     pub valid: bool,

@@ -29,26 +29,26 @@ pub struct FswTelemetry {
     pub header: Header,
     /// Current mode.
     pub mode: FswMode,
-    /// [m] NED position of C as known on board. Invalid: NaN.
+    /// \[m\] NED position of C as known on board. Invalid: NaN.
     pub position_ned_m: [f32; 3],
     /// [m/s] NED ground velocity of C as known on board. Invalid: NaN.
     pub velocity_ned_mps: [f32; 3],
-    /// [rad] canopy heading ψ as known on board. Invalid: NaN.
+    /// \[rad\] canopy heading ψ as known on board. Invalid: NaN.
     pub heading_rad: f32,
     /// [m/s] airspeed as known on board. Invalid: NaN.
     pub airspeed_mps: f32,
-    /// [m] asymmetric deflection commanded (after saturation).
+    /// \[m\] asymmetric deflection commanded (after saturation).
     pub delta_a_cmd_m: f32,
-    /// [m] asymmetric deflection the guidance law asked for, before saturation (δa_d, 10.14).
+    /// \[m\] asymmetric deflection the guidance law asked for, before saturation (δa_d, 10.14).
     /// Invalid: NaN (no law active or state unknown).
     pub delta_a_desired_m: f32,
-    /// [rad] commanded canopy heading ψ_c. Invalid: NaN (no heading law active).
+    /// \[rad\] commanded canopy heading ψ_c. Invalid: NaN (no heading law active).
     pub heading_cmd_rad: f32,
     /// [rad/s] commanded canopy yaw rate r_c (outer-loop output, 10.11). Invalid: NaN.
     pub yaw_rate_cmd_radps: f32,
     /// The demanded δa exceeded ±δ_max and was clipped this tick.
     pub saturated: bool,
-    /// [m] desired left, right line deflection (index 0 = left), from δa (eq. 3.12).
+    /// \[m\] desired left, right line deflection (index 0 = left), from δa (eq. 3.12).
     pub line_deflection_desired_m: [f32; 2],
     /// Messages accepted since start.
     pub messages_accepted: u32,
@@ -68,9 +68,9 @@ pub struct NavTelemetry {
     /// C] (6 × 6, units m², m²/s, m²/s²), upper triangle row by row:
     /// P00 P01 … P05 P11 … P55. Invalid: NaN.
     pub position_velocity_covariance: [f32; 21],
-    /// [rad] 1-σ of the canopy heading estimate. Invalid: NaN.
+    /// \[rad\] 1-σ of the canopy heading estimate. Invalid: NaN.
     pub heading_sigma_rad: f32,
-    /// [rad] payload Euler angles [φ, θ, ψ] estimate (3-2-1, G → payload). Invalid: NaN.
+    /// \[rad\] payload Euler angles [φ, θ, ψ] estimate (3-2-1, G → payload). Invalid: NaN.
     pub euler_payload_est_rad: [f32; 3],
     /// [rad/s] payload body frame, low-pass-filtered gyro rate (thesis 12.25). Invalid: NaN.
     pub omega_payload_filtered_radps: [f32; 3],
@@ -94,7 +94,7 @@ pub struct AtmosphereTelemetry {
     /// Invalid: NaN.
     pub wind_predicted_error_mps: f32,
     /// Fitted logistic profile 13.33 of the horizontal wind (13.1.4):
-    /// [a1 [m/s], a2 [km], a3 [km], direction the wind blows towards [rad from North]];
+    /// [a1 [m/s], a2 \[km\], a3 \[km\], direction the wind blows towards [rad from North]];
     /// the predicted wind at altitude h is a1 / (1 + e^((a2 − h)/a3)) along that
     /// direction. Invalid: NaN (no fit yet).
     pub wind_profile_fit: [f32; 4],

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 pub struct ActuatorParams {
     /// δa (and δs) reach the aerodynamics directly, no motors (thesis ch. 10 set-up). Default false.
     pub ideal_actuators: bool,
-    /// [m] pulley radius R_m. Default 0.04775, range (0, 1].
+    /// \[m\] pulley radius R_m. Default 0.04775, range (0, 1].
     pub pulley_radius_m: f64,
     /// [kg·m²] motor + pulley inertia J. Default 0.05, range (0, 10].
     pub inertia_kg_m2: f64,
@@ -31,13 +31,13 @@ pub struct ActuatorParams {
     pub damping_nms_per_rad: f64,
     /// [N·m/A = V·s/rad] motor constant k (11.19–11.20). Default 0.1, range (0, 10].
     pub motor_constant: f64,
-    /// [Ω] armature resistance R_a. Default 0.01, range (0, 100].
+    /// \[Ω\] armature resistance R_a. Default 0.01, range (0, 100].
     pub resistance_ohm: f64,
-    /// [H] armature inductance L_a. Default 1e-4, range (0, 1].
+    /// \[H\] armature inductance L_a. Default 1e-4, range (0, 1].
     pub inductance_h: f64,
-    /// [V] largest supply voltage the driver delivers, |e_a| ≤ e_a,max. Default 0.1, range (0, 100].
+    /// \[V\] largest supply voltage the driver delivers, |e_a| ≤ e_a,max. Default 0.1, range (0, 100].
     pub max_supply_voltage_v: f64,
-    /// [m] largest line shortening (pulley end stop). Default 0.1, range (0, 1].
+    /// \[m\] largest line shortening (pulley end stop). Default 0.1, range (0, 1].
     pub max_line_travel_m: f64,
 }
 
@@ -63,14 +63,14 @@ pub const LEFT: usize = 0;
 pub const RIGHT: usize = 1;
 
 impl ActuatorParams {
-    /// [m] effective line deflection of a pulley at angle `theta_rad` (11.24), clamped to
+    /// \[m\] effective line deflection of a pulley at angle `theta_rad` (11.24), clamped to
     /// the line's travel (a line cannot push).
     #[must_use]
     pub fn effective_deflection_m(&self, theta_rad: f64) -> f64 {
         (theta_rad * self.pulley_radius_m).clamp(0.0, self.max_line_travel_m)
     }
 
-    /// [V] supply voltage the driver applies for a commanded `volts` (saturated).
+    /// \[V\] supply voltage the driver applies for a commanded `volts` (saturated).
     #[must_use]
     pub fn applied_voltage_v(&self, volts: f64) -> f64 {
         if volts.is_finite() {
@@ -96,26 +96,26 @@ impl ActuatorParams {
 /// it alone (computed once, by the same expressions, so the tension has the same bits).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineGeometry {
-    /// [m] |R_P|.
+    /// \[m\] |R_P|.
     r_p_m: f64,
-    /// [m] |R_B|.
+    /// \[m\] |R_B|.
     r_b_m: f64,
-    /// [m] span b.
+    /// \[m\] span b.
     span_m: f64,
-    /// [rad] rigging angle μ.
+    /// \[rad\] rigging angle μ.
     rigging_rad: f64,
-    /// [m] b/2.
+    /// \[m\] b/2.
     half_span_m: f64,
-    /// [m²] |R_P|² + (b/2)².
+    /// \[m²\] |R_P|² + (b/2)².
     sum_sq_m2: f64,
-    /// [m] d2 of 11.4, the line length C → tip at rest.
+    /// \[m\] d2 of 11.4, the line length C → tip at rest.
     rest_length_m: f64,
     /// sin μ, cos μ.
     sin_cos_rigging: (f64, f64),
 }
 
 impl LineGeometry {
-    /// From |R_P| and |R_B| [m], the span b [m] and the rigging angle μ [rad].
+    /// From |R_P| and |R_B| \[m\], the span b \[m\] and the rigging angle μ \[rad\].
     #[must_use]
     pub fn new(r_p_m: f64, r_b_m: f64, span_m: f64, rigging_rad: f64) -> Self {
         let half_span_m = 0.5 * span_m;
@@ -133,7 +133,7 @@ impl LineGeometry {
     }
 }
 
-/// [N] tension of one control line and its NED direction (11.3–11.14), for a deflection
+/// \[N\] tension of one control line and its NED direction (11.3–11.14), for a deflection
 /// `delta_m` of that line (`side` = [`LEFT`] or [`RIGHT`]) at dynamic pressure × area
 /// `q_s`, canopy and payload attitudes `t_p`, `t_b` (G → body).
 #[must_use]

@@ -35,9 +35,9 @@ use crate::model::rotation_g_to_body;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraParams {
-    /// [m] camera position from joint C, payload body axes, P_cam (eq. 12.26). Default [0.125, 0.125, 0.75], each in [−10, 10], with √(P_x²+P_z²) > 0 and √(P_y²+P_z²) > 0.
+    /// \[m\] camera position from joint C, payload body axes, P_cam (eq. 12.26). Default [0.125, 0.125, 0.75], each in [−10, 10], with √(P_x²+P_z²) > 0 and √(P_y²+P_z²) > 0.
     pub position_from_joint_m: [f64; 3],
-    /// [rad] payload Euler angles [φ, θ, ψ] (3-2-1) at which α_x = α_y = 0: the trim of §12.5.2 (φ_d, θ_d, ψ_d). Default [0, −0.0366, 0], each finite, |θ| < π/2.
+    /// \[rad\] payload Euler angles [φ, θ, ψ] (3-2-1) at which α_x = α_y = 0: the trim of §12.5.2 (φ_d, θ_d, ψ_d). Default [0, −0.0366, 0], each finite, |θ| < π/2.
     pub reference_payload_euler_rad: [f64; 3],
 }
 
@@ -50,14 +50,14 @@ impl Default for CameraParams {
     }
 }
 
-/// [m] camera offset from C in the G frame (NED), r_cam − r_C = T_Bᵀ·P_cam (closed form of
+/// \[m\] camera offset from C in the G frame (NED), r_cam − r_C = T_Bᵀ·P_cam (closed form of
 /// eq. 12.27–12.28, reading 2), for payload Euler angles `euler_payload_rad` (3-2-1).
 #[must_use]
 pub fn camera_offset_ned_m(p_cam_body_m: &Vector3<f64>, euler_payload_rad: &Vector3<f64>) -> Vector3<f64> {
     rotation_g_to_body(euler_payload_rad).transpose() * p_cam_body_m
 }
 
-/// [rad] camera pointing angles (α_x, α_y) of eq. 12.32–12.33 from the G-frame camera
+/// \[rad\] camera pointing angles (α_x, α_y) of eq. 12.32–12.33 from the G-frame camera
 /// displacement Δ (eq. 12.29–12.31) of a camera at `p_cam_body_m`.
 #[must_use]
 pub fn pointing_from_displacement_rad(p_cam_body_m: &Vector3<f64>, delta_ned_m: &Vector3<f64>) -> (f64, f64) {
@@ -68,7 +68,7 @@ pub fn pointing_from_displacement_rad(p_cam_body_m: &Vector3<f64>, delta_ned_m: 
     (chord(delta_ned_m.x, rx), chord(delta_ned_m.y, ry))
 }
 
-/// [rad] camera pointing angles (α_x, α_y) (eq. 12.29–12.33, readings 3–4) at payload
+/// \[rad\] camera pointing angles (α_x, α_y) (eq. 12.29–12.33, readings 3–4) at payload
 /// Euler angles `euler_payload_rad`, relative to the reference attitude `euler_ref_rad`.
 #[must_use]
 pub fn camera_pointing_rad(
@@ -81,7 +81,7 @@ pub fn camera_pointing_rad(
 }
 
 impl CameraParams {
-    /// [rad] (α_x, α_y) at payload Euler angles `euler_payload_rad`.
+    /// \[rad\] (α_x, α_y) at payload Euler angles `euler_payload_rad`.
     #[must_use]
     pub fn pointing_rad(&self, euler_payload_rad: &Vector3<f64>) -> (f64, f64) {
         camera_pointing_rad(

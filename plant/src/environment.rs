@@ -2,7 +2,7 @@
 
 use crate::params::Environment;
 
-/// [kg/m³] Density at altitude `h_m`: ρ(h) = ρ0·e^(−k·h[km]) (thesis §2.1, "ρ_titan").
+/// [kg/m³] Density at altitude `h_m`: ρ(h) = ρ0·e^(−k·h\[km\]) (thesis §2.1, "ρ_titan").
 /// Below the surface (h < 0, only inside the last integration step) the profile is
 /// continued analytically.
 #[must_use]

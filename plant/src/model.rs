@@ -1,4 +1,4 @@
-//! The 9-DOF canopy + payload model of thesis chapter 9 (after its ref. [10], Slegers &
+//! The 9-DOF canopy + payload model of thesis chapter 9 (after its ref. \[10\], Slegers &
 //! Costello): two rigid bodies, canopy P and payload B, joined at the joint C.
 //!
 //! State: NED position of C, latitude/longitude of C, NED velocity of C over ground,
@@ -52,27 +52,27 @@ pub const STATE_LEN: usize = 29;
 /// Integrated state, f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
-    /// [m] NED position of joint C (flat-planet frame G of §2.2; down = −altitude).
+    /// \[m\] NED position of joint C (flat-planet frame G of §2.2; down = −altitude).
     pub position_ned_m: Vector3<f64>,
-    /// [rad] latitude λ of C.
+    /// \[rad\] latitude λ of C.
     pub latitude_rad: f64,
-    /// [rad] longitude l of C.
+    /// \[rad\] longitude l of C.
     pub longitude_rad: f64,
     /// [m/s] NED velocity of C over ground, V_C (eq. 9.11, inertial components).
     pub velocity_ned_mps: Vector3<f64>,
-    /// [rad] canopy Euler angles [φ_P, θ_P, ψ_P].
+    /// \[rad\] canopy Euler angles [φ_P, θ_P, ψ_P].
     pub euler_canopy_rad: Vector3<f64>,
-    /// [rad] payload Euler angles [φ_B, θ_B, ψ_B].
+    /// \[rad\] payload Euler angles [φ_B, θ_B, ψ_B].
     pub euler_payload_rad: Vector3<f64>,
     /// [rad/s] canopy body rates ω_P = [p_P, q_P, r_P] (eq. 9.7).
     pub omega_canopy_body_radps: Vector3<f64>,
     /// [rad/s] payload body rates ω_B = [p_B, q_B, r_B] (eq. 9.8).
     pub omega_payload_body_radps: Vector3<f64>,
-    /// [A] armature current of the left and right motor (11.21); zero with ideal actuators.
+    /// \[A\] armature current of the left and right motor (11.21); zero with ideal actuators.
     pub motor_current_a: [f64; 2],
     /// [rad/s] left and right pulley rate.
     pub pulley_rate_radps: [f64; 2],
-    /// [rad] left and right pulley angle, 0 at rigging, positive reels in (11.23).
+    /// \[rad\] left and right pulley angle, 0 at rigging, positive reels in (11.23).
     pub pulley_angle_rad: [f64; 2],
     /// [N·m·s] absolute axial angular momentum of the three reaction wheels, payload body
     /// axes x, y, z, h_w = I_w·(ω_w + ω_B) (12.36; attitude.rs reading 2); zero without wheels.
@@ -120,7 +120,7 @@ impl State {
         }
     }
 
-    /// [m] altitude of C above the surface.
+    /// \[m\] altitude of C above the surface.
     #[must_use]
     pub fn altitude_m(&self) -> f64 {
         -self.position_ned_m.z
@@ -130,9 +130,9 @@ impl State {
 /// Inputs that are held over one derivative evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EvalInputs {
-    /// [m] asymmetric deflection δa applied to the aerodynamics.
+    /// \[m\] asymmetric deflection δa applied to the aerodynamics.
     pub delta_a_m: f64,
-    /// [m] symmetric deflection δs.
+    /// \[m\] symmetric deflection δs.
     pub delta_s_m: f64,
     /// [m/s] wind (NED) at the vehicle.
     pub wind_ned_mps: Vector3<f64>,
@@ -153,23 +153,23 @@ pub struct Diagnostics {
     pub airspeed_canopy_mps: f64,
     /// [m/s] payload airspeed V_B (9.37).
     pub airspeed_payload_mps: f64,
-    /// [rad] canopy angle of attack α (9.46).
+    /// \[rad\] canopy angle of attack α (9.46).
     pub alpha_rad: f64,
-    /// [rad] canopy sideslip β (9.47).
+    /// \[rad\] canopy sideslip β (9.47).
     pub beta_rad: f64,
     /// [m/s] air-relative velocity of P in NED.
     pub air_velocity_canopy_ned_mps: Vector3<f64>,
-    /// [N] joint force F_C (NED, acting on the canopy; the payload feels −F_C).
+    /// \[N\] joint force F_C (NED, acting on the canopy; the payload feels −F_C).
     pub joint_force_ned_n: Vector3<f64>,
     /// [m/s²] acceleration of C (NED).
     pub acceleration_ned_mps2: Vector3<f64>,
-    /// [m] asymmetric deflection that reached the aerodynamics.
+    /// \[m\] asymmetric deflection that reached the aerodynamics.
     pub delta_a_effective_m: f64,
-    /// [N] left and right line tension (11.13; zero with ideal actuators).
+    /// \[N\] left and right line tension (11.13; zero with ideal actuators).
     pub line_tension_n: [f64; 2],
-    /// [W] left and right line power f·δ̇ (11.16 with the exact line speed).
+    /// \[W\] left and right line power f·δ̇ (11.16 with the exact line speed).
     pub line_power_w: [f64; 2],
-    /// [V] left and right supply voltage applied.
+    /// \[V\] left and right supply voltage applied.
     pub supply_voltage_v: [f64; 2],
 }
 
@@ -199,7 +199,7 @@ pub struct EulerTrig {
 }
 
 impl EulerTrig {
-    /// The sines and cosines of `euler` = [φ, θ, ψ] [rad].
+    /// The sines and cosines of `euler` = [φ, θ, ψ] \[rad\].
     #[must_use]
     pub fn new(euler: &Vector3<f64>) -> Self {
         let (sf, cf) = euler.x.sin_cos();
@@ -314,9 +314,9 @@ pub fn solve_dense<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) 
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct System948 {
-    /// [kg] payload mass m_B.
+    /// \[kg\] payload mass m_B.
     pub m_b: f64,
-    /// [kg] canopy mass matrix M_P + M_F.
+    /// \[kg\] canopy mass matrix M_P + M_F.
     pub mass_p: Matrix3<f64>,
     /// [kg·m²] payload inertia I_B.
     pub inertia_b: Matrix3<f64>,
@@ -399,7 +399,7 @@ pub struct PayloadBlock {
 }
 
 impl PayloadBlock {
-    /// From the payload mass `m_b` [kg], inertia `inertia_b` [kg·m²] and S(r_CB). `None` if
+    /// From the payload mass `m_b` \[kg\], inertia `inertia_b` [kg·m²] and S(r_CB). `None` if
     /// the inertia is singular.
     #[must_use]
     pub fn new(m_b: f64, inertia_b: &Matrix3<f64>, s_rcb: &Matrix3<f64>) -> Option<Self> {
@@ -413,25 +413,25 @@ impl PayloadBlock {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     params: PlantParams,
-    /// [m] r_CP, from C to the canopy mass centre P, canopy body frame (eq. 9.1).
+    /// \[m\] r_CP, from C to the canopy mass centre P, canopy body frame (eq. 9.1).
     pub r_cp_m: Vector3<f64>,
-    /// [m] r_CB, from C to the payload mass centre B, payload body frame (eq. 9.2).
+    /// \[m\] r_CB, from C to the payload mass centre B, payload body frame (eq. 9.2).
     pub r_cb_m: Vector3<f64>,
     s_rcp: Matrix3<f64>,
     s_rcb: Matrix3<f64>,
-    /// [m] aerodynamic-centre offset aft of P, x_pa (eq. 9.68).
+    /// \[m\] aerodynamic-centre offset aft of P, x_pa (eq. 9.68).
     pub x_pa_m: f64,
-    /// [kg] canopy fabric mass m_P = σ·S.
+    /// \[kg\] canopy fabric mass m_P = σ·S.
     pub canopy_mass_kg: f64,
-    /// [m³] enclosed canopy volume V_e, with m_e = ρ·V_e = 0.09·ρ·b·c² (§3.1.5).
+    /// \[m³\] enclosed canopy volume V_e, with m_e = ρ·V_e = 0.09·ρ·b·c² (§3.1.5).
     pub enclosed_volume_m3: f64,
-    /// [m³] payload volume W·D·H.
+    /// \[m³\] payload volume W·D·H.
     pub payload_volume_m3: f64,
     /// [kg·m²] payload inertia I_B (eq. 9.12).
     pub payload_inertia: Matrix3<f64>,
-    /// [m²] canopy inertia per unit canopy mass in the canopy body frame (Table 9.1).
+    /// \[m²\] canopy inertia per unit canopy mass in the canopy body frame (Table 9.1).
     canopy_inertia_per_kg: Matrix3<f64>,
-    /// [m³] apparent masses A, B, C per unit density (eq. 9.18–9.20).
+    /// \[m³\] apparent masses A, B, C per unit density (eq. 9.18–9.20).
     apparent_mass_per_rho: Vector3<f64>,
     /// [m⁵] apparent inertias I_A, I_B, I_C per unit density (eq. 9.21–9.23).
     apparent_inertia_per_rho: Vector3<f64>,
@@ -535,7 +535,7 @@ impl Model {
         &self.params
     }
 
-    /// [kg] mass moving with the canopy at density ρ: fabric plus enclosed air (eq. 9.15).
+    /// \[kg\] mass moving with the canopy at density ρ: fabric plus enclosed air (eq. 9.15).
     #[must_use]
     pub fn canopy_moving_mass_kg(&self, rho: f64) -> f64 {
         self.canopy_mass_kg + rho * self.enclosed_volume_m3
@@ -547,7 +547,7 @@ impl Model {
         self.canopy_inertia_per_kg * self.canopy_moving_mass_kg(rho)
     }
 
-    /// [kg] apparent-mass matrix M_F at density ρ (eq. 9.16, 9.18–9.20).
+    /// \[kg\] apparent-mass matrix M_F at density ρ (eq. 9.16, 9.18–9.20).
     #[must_use]
     pub fn apparent_mass(&self, rho: f64) -> Matrix3<f64> {
         Matrix3::from_diagonal(&(self.apparent_mass_per_rho * rho))

@@ -58,9 +58,9 @@ pub const MAX_BANK_STEPS: usize = 16;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BankStep {
-    /// [s] time the step takes effect.
+    /// \[s\] time the step takes effect.
     pub start_time_s: f64,
-    /// [deg] bank angle φ_a, positive right wing down (a right turn).
+    /// \[deg\] bank angle φ_a, positive right wing down (a right turn).
     pub bank_deg: f64,
 }
 
@@ -89,7 +89,7 @@ impl Default for PointMassParams {
 }
 
 impl PointMassParams {
-    /// [rad] imposed bank angle φ_a at `time_s`: the latest step that has started.
+    /// \[rad\] imposed bank angle φ_a at `time_s`: the latest step that has started.
     #[must_use]
     pub fn bank_rad(&self, time_s: f64) -> f64 {
         self.bank_profile
@@ -118,19 +118,19 @@ pub enum WindApplication {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Geometry {
-    /// [m²] canopy area S. Default 3.14, range (0, 1000].
+    /// \[m²\] canopy area S. Default 3.14, range (0, 1000].
     pub canopy_area_m2: f64,
-    /// [m] canopy span b. Default 3.07, range (0, 100].
+    /// \[m\] canopy span b. Default 3.07, range (0, 100].
     pub span_m: f64,
-    /// [m] canopy chord c. Default 1.02, range (0, 100].
+    /// \[m\] canopy chord c. Default 1.02, range (0, 100].
     pub chord_m: f64,
-    /// [m] canopy thickness t. Default 0.075, range (0, chord).
+    /// \[m\] canopy thickness t. Default 0.075, range (0, chord).
     pub thickness_m: f64,
-    /// [m] canopy arc height a. Default 0.164, range [0, span).
+    /// \[m\] canopy arc height a. Default 0.164, range [0, span).
     pub arc_height_m: f64,
-    /// [m] suspension line length R. Default 1.84, range (0, 100].
+    /// \[m\] suspension line length R. Default 1.84, range (0, 100].
     pub line_length_m: f64,
-    /// [deg] rigging angle μ. Default −12, range [−45, 45].
+    /// \[deg\] rigging angle μ. Default −12, range [−45, 45].
     pub rigging_angle_deg: f64,
     /// [kg/m²] canopy areal density σ. Default 0.45, range (0, 10].
     pub areal_density_kg_m2: f64,
@@ -138,13 +138,13 @@ pub struct Geometry {
     pub payload_distance_ratio: f64,
     /// Aerodynamic-centre offset x_pa as a fraction of the chord, aft of P (thesis 9.68). Default 0.25, range [0, 1].
     pub aero_centre_chord_fraction: f64,
-    /// [kg] payload mass m_B. Default 200, range (0, 10000].
+    /// \[kg\] payload mass m_B. Default 200, range (0, 10000].
     pub payload_mass_kg: f64,
-    /// [m] payload box [W, D, H] (width y, depth x, height z). Default [0.5, 0.5, 0.5], each in (0, 10].
+    /// \[m\] payload box [W, D, H] (width y, depth x, height z). Default [0.5, 0.5, 0.5], each in (0, 10].
     pub payload_box_m: [f64; 3],
     /// Payload drag coefficient C_DB. Default 0.4, range [0, 10].
     pub payload_drag_coefficient: f64,
-    /// [m²] payload reference area S_B. Default 0.25, range [0, 100].
+    /// \[m²\] payload reference area S_B. Default 0.25, range [0, 100].
     pub payload_reference_area_m2: f64,
 }
 
@@ -171,7 +171,7 @@ impl Default for Geometry {
     }
 }
 
-/// Canopy aerodynamic coefficients (thesis §5.1, from its ref. [2] Table 5.3). Angles in rad,
+/// Canopy aerodynamic coefficients (thesis §5.1, from its ref. \[2\] Table 5.3). Angles in rad,
 /// rates non-dimensional (b/2V, c/2V), deflections in m as the thesis uses them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -228,9 +228,9 @@ impl Default for AeroCoefficients {
 pub struct Environment {
     /// [m/s²] surface gravity g. Default 1.352, range (0, 30].
     pub gravity_mps2: f64,
-    /// [m] planet radius. Default 2 575 000, range (0, 1e8].
+    /// \[m\] planet radius. Default 2 575 000, range (0, 1e8].
     pub planet_radius_m: f64,
-    /// [kg/m³] surface density ρ0 of ρ(h) = ρ0·e^(−k·h[km]). Default 5.43, range (0, 100].
+    /// [kg/m³] surface density ρ0 of ρ(h) = ρ0·e^(−k·h\[km\]). Default 5.43, range (0, 100].
     pub surface_density_kg_m3: f64,
     /// [1/km] density decay k. Default 0.0512, range [0, 10].
     pub density_decay_per_km: f64,
@@ -254,7 +254,7 @@ impl Default for Environment {
     }
 }
 
-/// Drift wind w(h) = a1 / (1 + exp((a2 − h[km]) / a3)) (thesis eq. 7.1), blowing towards
+/// Drift wind w(h) = a1 / (1 + exp((a2 − h\[km\]) / a3)) (thesis eq. 7.1), blowing towards
 /// `towards_deg` (0 = towards North, 90 = towards East) between `on_time_s` and `off_time_s`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -263,24 +263,24 @@ pub struct DriftWind {
     pub enabled: bool,
     /// [m/s] a1. Default 25, range [0, 200].
     pub a1_mps: f64,
-    /// [km] a2. Default 38, range [-100, 200].
+    /// \[km\] a2. Default 38, range [-100, 200].
     pub a2_km: f64,
-    /// [km] a3. Default 11, range (0, 200].
+    /// \[km\] a3. Default 11, range (0, 200].
     pub a3_km: f64,
-    /// [deg] direction the wind blows towards, from North, clockwise. Default 90.
+    /// \[deg\] direction the wind blows towards, from North, clockwise. Default 90.
     pub towards_deg: f64,
     /// [m/s] extra vertical component (positive down) scaled by the same profile. Default 0.
     pub vertical_a1_mps: f64,
     /// [m/s] amplitude A of a vertical wind A·sin(2π·h / λ) (positive down; thesis 13.31:
     /// A = 1, λ = 4000 m, "10 periods during the whole descent"). Default 0, range [0, 50].
     pub vertical_sine_amplitude_mps: f64,
-    /// [m] wavelength λ of the vertical sine in altitude. Default 4000, range (0, 1e6].
+    /// \[m\] wavelength λ of the vertical sine in altitude. Default 4000, range (0, 1e6].
     pub vertical_sine_wavelength_m: f64,
-    /// [s] wind switched on at this time. Default 0, range [0, ∞).
+    /// \[s\] wind switched on at this time. Default 0, range [0, ∞).
     pub on_time_s: f64,
-    /// [s] wind switched off at this time (∞ = never). Default ∞.
+    /// \[s\] wind switched off at this time (∞ = never). Default ∞.
     pub off_time_s: f64,
-    /// [s] length of the linear on/off ramps starting at `on_time_s` and `off_time_s` (0 = step). Default 0, range [0, 3600].
+    /// \[s\] length of the linear on/off ramps starting at `on_time_s` and `off_time_s` (0 = step). Default 0, range [0, 3600].
     pub ramp_s: f64,
 }
 
@@ -306,13 +306,13 @@ impl Default for DriftWind {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GustBand {
-    /// [m] reference height of the band.
+    /// \[m\] reference height of the band.
     pub reference_height_m: f64,
     /// [m/s] standard deviation σ_v of each axis.
     pub sigma_mps: f64,
-    /// [s] correlation time of the horizontal axes T_vh.
+    /// \[s\] correlation time of the horizontal axes T_vh.
     pub horizontal_correlation_time_s: f64,
-    /// [s] correlation time of the vertical axis T_vz.
+    /// \[s\] correlation time of the vertical axis T_vz.
     pub vertical_correlation_time_s: f64,
 }
 
@@ -324,7 +324,7 @@ pub struct GustBand {
 pub struct GustWind {
     /// Gust wind on. Default false.
     pub enabled: bool,
-    /// [s] Markov update step (thesis generates on a time grid and interpolates linearly). Default 0.1, range (0, 10].
+    /// \[s\] Markov update step (thesis generates on a time grid and interpolates linearly). Default 0.1, range (0, 10].
     pub update_step_s: f64,
     /// Bands, ordered by decreasing reference height. Default: Table 12.1.
     pub bands: Vec<GustBand>,
@@ -359,15 +359,15 @@ impl Default for GustWind {
 pub struct SensorParams {
     /// Report truth without noise. Default false.
     pub perfect_sensors: bool,
-    /// [m] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see README).
+    /// \[m\] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see README).
     pub nav_position_sigma_m: f64,
     /// [m/s] navigation-fix ground-velocity noise σ per axis (Table 13.1). Default 0.1.
     pub nav_velocity_sigma_mps: f64,
     /// [m/s] airspeed noise σ_Va (Table 13.1). Default 0.2.
     pub airspeed_sigma_mps: f64,
-    /// [deg] flight-path and heading angle noise σ_γa = σ_χa (Table 13.1). Default 1.
+    /// \[deg\] flight-path and heading angle noise σ_γa = σ_χa (Table 13.1). Default 1.
     pub air_angle_sigma_deg: f64,
-    /// [deg] attitude (Euler angle) noise σ, canopy and payload (Table 13.1 "orientation"). Default 1.
+    /// \[deg\] attitude (Euler angle) noise σ, canopy and payload (Table 13.1 "orientation"). Default 1.
     pub attitude_sigma_deg: f64,
     /// [deg/s] canopy and payload rate noise σ of the attitude sample. Default 0.1.
     pub rate_sigma_dps: f64,
@@ -403,21 +403,21 @@ impl Default for SensorParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialState {
-    /// [m] altitude of joint C above the surface. Default 40 000, range (0, 500 000].
+    /// \[m\] altitude of joint C above the surface. Default 40 000, range (0, 500 000].
     pub altitude_m: f64,
     /// [m/s] NED ground velocity of joint C. Default [10, 0, 3].
     pub velocity_ned_mps: [f64; 3],
-    /// [deg] canopy Euler angles [φ, θ, ψ]. Default 0.
+    /// \[deg\] canopy Euler angles [φ, θ, ψ]. Default 0.
     pub canopy_euler_deg: [f64; 3],
-    /// [deg] payload Euler angles [φ, θ, ψ]. Default 0.
+    /// \[deg\] payload Euler angles [φ, θ, ψ]. Default 0.
     pub payload_euler_deg: [f64; 3],
     /// [deg/s] canopy body rates [p, q, r]. Default 0.
     pub canopy_rates_dps: [f64; 3],
     /// [deg/s] payload body rates [p, q, r]. Default 0.
     pub payload_rates_dps: [f64; 3],
-    /// [deg] latitude of the release point. Default 0.
+    /// \[deg\] latitude of the release point. Default 0.
     pub latitude_deg: f64,
-    /// [deg] longitude of the release point. Default 0.
+    /// \[deg\] longitude of the release point. Default 0.
     pub longitude_deg: f64,
 }
 

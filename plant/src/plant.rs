@@ -40,11 +40,11 @@ pub fn rng_for(seed: u64, stream: RngStream) -> ChaCha8Rng {
 /// Actuation held constant over a plant step (zero-order hold of the last command).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeldInputs {
-    /// [m] asymmetric deflection δa.
+    /// \[m\] asymmetric deflection δa.
     pub delta_a_m: f64,
-    /// [m] symmetric deflection δs.
+    /// \[m\] symmetric deflection δs.
     pub delta_s_m: f64,
-    /// [V] commanded supply voltage of the left and right motor (the driver saturates it).
+    /// \[V\] commanded supply voltage of the left and right motor (the driver saturates it).
     pub supply_voltage_v: [f64; 2],
 }
 
@@ -169,7 +169,7 @@ fn with_point_mass_attitude(p: &PlantParams, phi: f64, mut x: State) -> State {
 /// The interpolated instant at which the altitude of C reaches 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Touchdown {
-    /// [s] time of touchdown.
+    /// \[s\] time of touchdown.
     pub time_s: f64,
     /// State at touchdown.
     pub state: State,
@@ -184,14 +184,14 @@ pub enum PlantError {
     Param(ParamError),
     /// The model could not be evaluated.
     Model {
-        /// [s] simulation time.
+        /// \[s\] simulation time.
         time_s: f64,
         /// What failed.
         error: ModelError,
     },
     /// The state became non-finite (diverged).
     NonFinite {
-        /// [s] simulation time.
+        /// \[s\] simulation time.
         time_s: f64,
     },
 }
@@ -219,34 +219,34 @@ impl From<ParamError> for PlantError {
 /// One logged sample of the truth.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Truth {
-    /// [s] time since release.
+    /// \[s\] time since release.
     pub time_s: f64,
-    /// [m] NED position of C.
+    /// \[m\] NED position of C.
     pub position_ned_m: [f64; 3],
-    /// [m] altitude of C.
+    /// \[m\] altitude of C.
     pub altitude_m: f64,
-    /// [deg] latitude of C.
+    /// \[deg\] latitude of C.
     pub latitude_deg: f64,
-    /// [deg] longitude of C.
+    /// \[deg\] longitude of C.
     pub longitude_deg: f64,
-    /// [m] distance of C from the planet centre, r_pos = R + h (eq. 9.58).
+    /// \[m\] distance of C from the planet centre, r_pos = R + h (eq. 9.58).
     pub radius_m: f64,
-    /// [m] position of C in the planet-centred planet-fixed frame I of §2.2 (eq. 9.62–9.64;
+    /// \[m\] position of C in the planet-centred planet-fixed frame I of §2.2 (eq. 9.62–9.64;
     /// 9.64 as printed has sin(l): the z component is r_pos·sin λ).
     pub position_planet_fixed_m: [f64; 3],
     /// [m/s] NED ground velocity of C.
     pub velocity_ned_mps: [f64; 3],
-    /// [deg] canopy Euler angles [φ, θ, ψ].
+    /// \[deg\] canopy Euler angles [φ, θ, ψ].
     pub euler_canopy_deg: [f64; 3],
-    /// [deg] payload Euler angles [φ, θ, ψ].
+    /// \[deg\] payload Euler angles [φ, θ, ψ].
     pub euler_payload_deg: [f64; 3],
     /// [deg/s] canopy body rates.
     pub omega_canopy_body_dps: [f64; 3],
     /// [deg/s] payload body rates.
     pub omega_payload_body_dps: [f64; 3],
-    /// [deg] canopy angle of attack.
+    /// \[deg\] canopy angle of attack.
     pub alpha_deg: f64,
-    /// [deg] canopy sideslip.
+    /// \[deg\] canopy sideslip.
     pub beta_deg: f64,
     /// [m/s] canopy airspeed.
     pub airspeed_mps: f64,
@@ -254,27 +254,27 @@ pub struct Truth {
     pub density_kg_m3: f64,
     /// [m/s] wind at C (NED).
     pub wind_ned_mps: [f64; 3],
-    /// [N] joint force magnitude.
+    /// \[N\] joint force magnitude.
     pub joint_force_n: f64,
-    /// [m] asymmetric deflection that reached the aerodynamics (effective, 11.24).
+    /// \[m\] asymmetric deflection that reached the aerodynamics (effective, 11.24).
     pub delta_a_m: f64,
-    /// [m] asymmetric deflection commanded by the fsw (held).
+    /// \[m\] asymmetric deflection commanded by the fsw (held).
     pub delta_a_cmd_m: f64,
-    /// [V] left, right supply voltage applied.
+    /// \[V\] left, right supply voltage applied.
     pub supply_voltage_v: [f64; 2],
-    /// [A] left, right motor current.
+    /// \[A\] left, right motor current.
     pub motor_current_a: [f64; 2],
-    /// [rad] left, right pulley angle.
+    /// \[rad\] left, right pulley angle.
     pub pulley_angle_rad: [f64; 2],
-    /// [N] left, right line tension.
+    /// \[N\] left, right line tension.
     pub line_tension_n: [f64; 2],
-    /// [W] left, right line power.
+    /// \[W\] left, right line power.
     pub line_power_w: [f64; 2],
-    /// [rad] camera pointing angle α_x (eq. 12.32; camera.rs): the camera point's North
+    /// \[rad\] camera pointing angle α_x (eq. 12.32; camera.rs): the camera point's North
     /// displacement from its place at the reference attitude `camera.reference_payload_euler_rad`
     /// (default the trim φ = 0, θ = −0.0366 rad, ψ = 0), as an angle; > 0 North (pitch up).
     pub camera_alpha_x_rad: f64,
-    /// [rad] camera pointing angle α_y (eq. 12.33), East displacement; > 0 East (roll left).
+    /// \[rad\] camera pointing angle α_y (eq. 12.33), East displacement; > 0 East (roll left).
     pub camera_alpha_y_rad: f64,
     /// [N·m] control torque actually applied to the payload, payload body axes (M_c of 12.57,
     /// or the wheel motors' reaction −τ_w after the limits 12.50–12.51); zero for kind none.
@@ -315,7 +315,7 @@ pub struct Plant {
     payload_rate_peak_radps: Vector3<f64>,
     /// The evaluation at the end of the last step, for the next step's first stage.
     step_end_eval: Option<StepEndEval>,
-    /// [rad] bank angle φ_a of the point mass, held over a step: the profile's value at
+    /// \[rad\] bank angle φ_a of the point mass, held over a step: the profile's value at
     /// the step's start (like every input); zero for the 9-DOF model.
     point_mass_bank_rad: f64,
 }
@@ -402,13 +402,13 @@ impl Plant {
         &self.state
     }
 
-    /// [s] current time.
+    /// \[s\] current time.
     #[must_use]
     pub fn time_s(&self) -> f64 {
         self.time_s
     }
 
-    /// [s] integration step.
+    /// \[s\] integration step.
     #[must_use]
     pub fn dt_s(&self) -> f64 {
         self.dt_s

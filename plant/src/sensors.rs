@@ -40,7 +40,7 @@ fn to_f32(v: Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
-/// Rate gyro on the payload, discrete form of eq. 12.23–12.24 (thesis ref. [30],
+/// Rate gyro on the payload, discrete form of eq. 12.23–12.24 (thesis ref. \[30\],
 /// Crassidis & Junkins §7.2.1): with Δt the sample period,
 /// ω_m = (1 + χ_g)·ω + ½(β_{k+1} + β_k) + √(σ_gv²/Δt + σ_gu²·Δt/12)·N_v,
 /// β_{k+1} = β_k + σ_gu·√Δt·N_u.
@@ -101,7 +101,7 @@ pub struct Sensors {
     nav_rng: ChaCha8Rng,
     air_rng: ChaCha8Rng,
     seq: Seq,
-    /// [s] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
+    /// \[s\] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
     gyro_period_s: f64,
 }
 

@@ -76,7 +76,7 @@ fn ramp_fraction(dt: f64, ramp: f64) -> (f64, f64) {
 /// σ and correlation times of the gust model at altitude `h_m`: linear interpolation
 /// between the reference heights of Table 12.1, constant above the highest and below the
 /// lowest (so the process parameters vary continuously with height).
-/// Returns (σ [m/s], T_horizontal [s], T_vertical [s]).
+/// Returns (σ [m/s], T_horizontal \[s\], T_vertical \[s\]).
 #[must_use]
 pub fn gust_parameters(p: &GustWind, h_m: f64) -> (f64, f64, f64) {
     let bands = &p.bands;

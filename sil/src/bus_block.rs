@@ -63,7 +63,7 @@ pub enum BlockError {
     BodyTooLong {
         /// Topic of the body.
         topic: &'static str,
-        /// [bytes] its length.
+        /// \[bytes\] its length.
         len: usize,
     },
     /// A body that does not start with a postcard message header.
@@ -161,7 +161,7 @@ impl BlockBuilder {
         self.topics.is_empty()
     }
 
-    /// [ns] time of the first record (0 when empty).
+    /// \[ns\] time of the first record (0 when empty).
     #[must_use]
     pub fn first_time_ns(&self) -> u64 {
         self.first_time_ns
@@ -240,7 +240,7 @@ pub struct BlockRecord {
     pub topic: Topic,
     /// A replayed fsw output (what-if logs).
     pub replayed: bool,
-    /// [ns] time (the header's `time_us` × 1000).
+    /// \[ns\] time (the header's `time_us` × 1000).
     pub time_ns: u64,
     /// Header sequence number.
     pub seq: u32,
@@ -361,7 +361,7 @@ pub struct BlockMessage {
     pub topic: Topic,
     /// A replayed fsw output (what-if logs).
     pub replayed: bool,
-    /// [ns] time.
+    /// \[ns\] time.
     pub time_ns: u64,
     /// Header sequence number.
     pub seq: u32,

@@ -20,15 +20,15 @@ use crate::summary::{Accumulator, EstimationStats, Summary};
 /// The touchdown, as the plant found it (instant of h = 0, interpolated).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TouchdownRecord {
-    /// [s] time of touchdown.
+    /// \[s\] time of touchdown.
     pub time_s: f64,
-    /// [m] NED position of C at touchdown.
+    /// \[m\] NED position of C at touchdown.
     pub position_ned_m: [f64; 3],
-    /// [deg] latitude of C at touchdown.
+    /// \[deg\] latitude of C at touchdown.
     pub latitude_deg: f64,
-    /// [deg] longitude of C at touchdown.
+    /// \[deg\] longitude of C at touchdown.
     pub longitude_deg: f64,
-    /// [deg] canopy angle of attack at touchdown.
+    /// \[deg\] canopy angle of attack at touchdown.
     pub alpha_deg: f64,
 }
 

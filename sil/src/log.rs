@@ -264,7 +264,7 @@ pub enum LogError {
     TimeOverflow {
         /// The log file.
         path: PathBuf,
-        /// [µs] The time given.
+        /// \[µs\] The time given.
         time_us: u64,
     },
     /// The file is empty.
@@ -347,7 +347,7 @@ pub struct LogWriter {
     /// Blocks written so far (their `sequence`).
     blocks_written: u32,
     /// Messages of other channels held back until the open block is written:
-    /// (channel, log time [ns], sequence, bytes).
+    /// (channel, log time \[ns\], sequence, bytes).
     deferred: Vec<(u16, u64, u32, Vec<u8>)>,
     scratch: Vec<u8>,
 }
@@ -798,7 +798,7 @@ fn canonicalize_summary(file: &mut File) -> std::io::Result<()> {
 pub struct LoggedMessage {
     /// Channel topic, e.g. `/plant/gyro` or [`TRUTH_TOPIC`].
     pub topic: String,
-    /// [ns] Log time (simulated time since release).
+    /// \[ns\] Log time (simulated time since release).
     pub log_time_ns: u64,
     /// Sequence number.
     pub sequence: u32,
@@ -825,7 +825,7 @@ pub struct LogContents {
 pub struct MessageRef<'a> {
     /// Channel topic.
     pub topic: &'a str,
-    /// [ns] Log time.
+    /// \[ns\] Log time.
     pub log_time_ns: u64,
     /// Sequence number.
     pub sequence: u32,
@@ -853,14 +853,14 @@ pub enum LogItem<'a> {
 /// Where and why a log could not be read to its end.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Damage {
-    /// [bytes] how far into the file the reader had got when it stopped (the damaged
+    /// \[bytes\] how far into the file the reader had got when it stopped (the damaged
     /// record starts at or before this offset).
     pub offset: u64,
-    /// [bytes] length of the file.
+    /// \[bytes\] length of the file.
     pub file_len: u64,
     /// What is wrong.
     pub reason: String,
-    /// [ns] log time of the last message read before the damage.
+    /// \[ns\] log time of the last message read before the damage.
     pub last_time_ns: Option<u64>,
 }
 

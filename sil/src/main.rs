@@ -34,7 +34,7 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// End the flight at this simulated time [s] if it has not landed (default: the
+        /// End the flight at this simulated time \[s\] if it has not landed (default: the
         /// scenario's `[stop] max_time_s`).
         #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         max_time_s: Option<f64>,

@@ -88,7 +88,7 @@ pub enum PilError {
     },
     /// The firmware stopped (exited, crashed, panicked) before the run ended.
     FirmwareStopped {
-        /// [s] time of the tick being exchanged.
+        /// \[s\] time of the tick being exchanged.
         time_s: f64,
         /// QEMU's exit status, when it has exited.
         status: Option<ExitStatus>,
@@ -97,7 +97,7 @@ pub enum PilError {
     },
     /// The firmware did not answer a tick in time.
     Timeout {
-        /// [s] time of the tick.
+        /// \[s\] time of the tick.
         time_s: f64,
         /// How long it was given.
         waited: Duration,
@@ -172,7 +172,7 @@ pub struct PilEnd {
 pub struct PilIdentity {
     /// The firmware path as given.
     pub firmware: String,
-    /// [bytes] size of the ELF.
+    /// \[bytes\] size of the ELF.
     pub firmware_bytes: u64,
     /// CRC-32 of the ELF, hexadecimal.
     pub firmware_crc32: String,
@@ -235,7 +235,7 @@ pub struct PilLink {
     stderr: Option<JoinHandle<String>>,
     /// Exchanges done (fsw ticks and attitude sub-ticks).
     ticks: u64,
-    /// [s] time between two exchanges (the fsw tick, or the attitude sub-tick).
+    /// \[s\] time between two exchanges (the fsw tick, or the attitude sub-tick).
     exchange_period_s: f64,
     identity: PilIdentity,
 }

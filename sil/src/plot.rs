@@ -237,11 +237,11 @@ pub struct SkippedFigure {
 /// The end point of the plotted ground track.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrackEnd {
-    /// [m] North of the release point.
+    /// \[m\] North of the release point.
     pub north_m: f64,
-    /// [m] East of the release point.
+    /// \[m\] East of the release point.
     pub east_m: f64,
-    /// [s] time of the point.
+    /// \[s\] time of the point.
     pub time_s: f64,
     /// Where the point comes from.
     pub kind: TrackEndKind,

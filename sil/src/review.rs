@@ -72,7 +72,7 @@ pub enum ReviewError {
         path: PathBuf,
         /// Topic.
         topic: String,
-        /// [s] log time.
+        /// \[s\] log time.
         time_s: f64,
         /// Why.
         reason: String,
@@ -319,7 +319,7 @@ impl ReplayOptions {
 /// What went wrong first.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Divergence {
-    /// [s] time of the frame.
+    /// \[s\] time of the frame.
     pub time_s: f64,
     /// Topic of the recorded frame (or of the replayed one, when the log has none there).
     pub topic: String,
@@ -353,7 +353,7 @@ pub struct SignalDiff {
     pub signal: String,
     /// Largest |recorded − replayed| (numbers), or 1 for a differing flag or mode.
     pub max_abs_diff: f64,
-    /// [s] when it occurred.
+    /// \[s\] when it occurred.
     pub at_time_s: f64,
     /// Samples that differ.
     pub samples_differing: u64,
@@ -645,7 +645,7 @@ struct Replayer<'p> {
     report: ReplayReport,
     diffs: DiffTable,
     writer: Option<LogWriter>,
-    /// [ns] time of the tick the pending frames belong to.
+    /// \[ns\] time of the tick the pending frames belong to.
     tick_time_ns: u64,
 }
 

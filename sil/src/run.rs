@@ -94,20 +94,20 @@ pub enum RunError {
     Encode(wire::EncodeError),
     /// A frame from the fsw could not be decoded.
     BadFrame {
-        /// [s] time of the tick.
+        /// \[s\] time of the tick.
         time_s: f64,
         /// Why.
         error: wire::DecodeError,
     },
     /// The fsw sent no actuator command in a tick.
     MissingCommand {
-        /// [s] time of the tick.
+        /// \[s\] time of the tick.
         time_s: f64,
     },
     /// The fsw sent an actuator command on an attitude sub-tick (only the payload torque
     /// belongs there).
     UnexpectedCommand {
-        /// [s] time of the sub-tick.
+        /// \[s\] time of the sub-tick.
         time_s: f64,
     },
     /// A thread stopped unexpectedly.
@@ -431,7 +431,7 @@ impl TickSchedule {
         }
     }
 
-    /// [s] The plant's integration step under this schedule.
+    /// \[s\] The plant's integration step under this schedule.
     pub(crate) fn plant_dt_s(&self) -> f64 {
         1.0 / f64::from(FSW_RATE_HZ * self.exchanges_per_tick * self.plant_steps_per_exchange)
     }
@@ -727,7 +727,7 @@ impl PlantSide {
         Ok(())
     }
 
-    /// [µs] Time of the current exchange.
+    /// \[µs\] Time of the current exchange.
     fn exchange_time_us(&self) -> u64 {
         self.tick * FSW_DT_US + u64::from(self.sub) * ATTITUDE_FAST_DT_US
     }

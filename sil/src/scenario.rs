@@ -83,7 +83,7 @@ pub type FswSection = fsw::FswConfig;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StopRule {
-    /// [s] Simulated-time limit. Default 20000, range (0, 1e6].
+    /// \[s\] Simulated-time limit. Default 20000, range (0, 1e6].
     pub max_time_s: f64,
     /// End the run when the payload touches the ground. Default true.
     pub stop_at_touchdown: bool,

@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-/// [Hz] sample rate of a run's series (a divisor of the fsw rate).
+/// \[Hz\] sample rate of a run's series (a divisor of the fsw rate).
 pub const SERIES_RATE_HZ: u32 = 1;
 
 /// Channel names, with unit, in column order.
@@ -47,7 +47,7 @@ pub enum Channel {
 /// One row: the time and one value per channel.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SeriesRow {
-    /// [s] time since release (a whole multiple of 1 / [`SERIES_RATE_HZ`]).
+    /// \[s\] time since release (a whole multiple of 1 / [`SERIES_RATE_HZ`]).
     pub time_s: f64,
     /// Values in [`CHANNELS`] order; NaN where the channel does not apply.
     pub values: [f64; CHANNELS.len()],
@@ -83,7 +83,7 @@ pub struct Series {
 }
 
 impl Series {
-    /// Mean of `channel` over the rows with t0 ≤ t < t1 [s], NaN samples left out; `None`
+    /// Mean of `channel` over the rows with t0 ≤ t < t1 \[s\], NaN samples left out; `None`
     /// when there is none.
     #[must_use]
     pub fn mean_over(&self, channel: Channel, t0_s: f64, t1_s: f64) -> Option<f64> {
@@ -134,7 +134,7 @@ impl TurnErrorRatios {
 }
 
 /// [`TurnErrorRatios`] of `turning` against `straight` over the turn window `during` and
-/// the window `after` [s] (t0 ≤ t < t1). `None` if a window has no finite samples.
+/// the window `after` \[s\] (t0 ≤ t < t1). `None` if a window has no finite samples.
 #[must_use]
 pub fn turn_error_ratios(
     straight: &Series,

@@ -14,62 +14,62 @@ pub struct Summary {
     pub seed: u64,
     /// The payload reached the ground (altitude of C = 0) before the time limit.
     pub touched_down: bool,
-    /// [s] time from release to touchdown (interpolated instant h = 0).
+    /// \[s\] time from release to touchdown (interpolated instant h = 0).
     pub descent_time_s: Option<f64>,
-    /// [m] horizontal distance from the release point to the touchdown point.
+    /// \[m\] horizontal distance from the release point to the touchdown point.
     pub range_m: Option<f64>,
-    /// [m] North coordinate of the touchdown point.
+    /// \[m\] North coordinate of the touchdown point.
     pub touchdown_north_m: Option<f64>,
-    /// [m] East coordinate of the touchdown point.
+    /// \[m\] East coordinate of the touchdown point.
     pub touchdown_east_m: Option<f64>,
     /// [m/s] vertical (down) ground velocity of C at touchdown.
     pub touchdown_vz_mps: Option<f64>,
     /// [m/s] horizontal ground speed of C at touchdown.
     pub touchdown_vh_mps: Option<f64>,
-    /// [deg] canopy angle of attack at touchdown.
+    /// \[deg\] canopy angle of attack at touchdown.
     pub touchdown_alpha_deg: Option<f64>,
-    /// [deg] latitude of the touchdown point.
+    /// \[deg\] latitude of the touchdown point.
     pub touchdown_latitude_deg: Option<f64>,
-    /// [deg] longitude of the touchdown point.
+    /// \[deg\] longitude of the touchdown point.
     pub touchdown_longitude_deg: Option<f64>,
-    /// [deg] mean canopy angle of attack after the first 500 s (sampled at the truth log rate).
+    /// \[deg\] mean canopy angle of attack after the first 500 s (sampled at the truth log rate).
     pub alpha_mean_deg: Option<f64>,
-    /// [deg] mean payload pitch angle after the first 500 s (sampled at the truth log rate).
+    /// \[deg\] mean payload pitch angle after the first 500 s (sampled at the truth log rate).
     pub payload_pitch_mean_deg: Option<f64>,
-    /// [m] largest |East| excursion of C during the flight.
+    /// \[m\] largest |East| excursion of C during the flight.
     pub max_abs_east_m: f64,
-    /// [deg] largest |roll| of canopy or payload during the flight.
+    /// \[deg\] largest |roll| of canopy or payload during the flight.
     pub max_abs_roll_deg: f64,
-    /// [deg] largest |yaw| of canopy or payload during the flight.
+    /// \[deg\] largest |yaw| of canopy or payload during the flight.
     pub max_abs_yaw_deg: f64,
-    /// [deg] largest |sideslip| of the canopy during the flight.
+    /// \[deg\] largest |sideslip| of the canopy during the flight.
     pub max_abs_sideslip_deg: f64,
-    /// [m] largest |δa| commanded by the fsw.
+    /// \[m\] largest |δa| commanded by the fsw.
     pub max_abs_delta_a_m: f64,
-    /// [s] time during which the fsw clipped δa at ±δ_max.
+    /// \[s\] time during which the fsw clipped δa at ±δ_max.
     pub saturated_time_s: f64,
-    /// [m] largest distance of C from the nominal ground track (the line through the
+    /// \[m\] largest distance of C from the nominal ground track (the line through the
     /// release point along the initial ground velocity).
     pub max_lateral_excursion_m: f64,
-    /// [m] signed distance of the touchdown point from the nominal ground track (positive
+    /// \[m\] signed distance of the touchdown point from the nominal ground track (positive
     /// to the right of the initial direction).
     pub touchdown_lateral_m: Option<f64>,
-    /// [deg] largest |ψ_c − ψ_P| once settled: more than `YAW_SETTLE_S` after the last
+    /// \[deg\] largest |ψ_c − ψ_P| once settled: more than `YAW_SETTLE_S` after the last
     /// change of the heading command beyond `HEADING_CMD_BAND_DEG` (null without a heading
     /// law).
     pub yaw_tracking_error_max_deg: Option<f64>,
-    /// [m] diameter of the last full turn before the end of the flight (largest distance
+    /// \[m\] diameter of the last full turn before the end of the flight (largest distance
     /// between two points of it); null if the canopy did not turn a full circle.
     pub spiral_diameter_m: Option<f64>,
     /// [deg/s] largest |r_P| (canopy body yaw rate, as thesis Fig. 10.30) above 35 km.
     pub max_turn_rate_high_dps: Option<f64>,
     /// [deg/s] largest |r_P| below 5 km.
     pub max_turn_rate_low_dps: Option<f64>,
-    /// [N] largest control-line tension (11.13), either line.
+    /// \[N\] largest control-line tension (11.13), either line.
     pub max_line_tension_n: f64,
-    /// [W] largest |line power| f·δ̇ (11.16, exact line speed), either motor.
+    /// \[W\] largest |line power| f·δ̇ (11.16, exact line speed), either motor.
     pub max_motor_power_w: f64,
-    /// [V] largest |supply voltage| applied, either motor.
+    /// \[V\] largest |supply voltage| applied, either motor.
     pub max_supply_voltage_v: f64,
     /// Sign changes of the applied supply voltage, both motors, counted while settled
     /// (no heading command, or more than `YAW_SETTLE_S` after its last change beyond
@@ -79,26 +79,26 @@ pub struct Summary {
     /// `VOLTAGE_WINDOW_S` = 100 s: the chatter bar (< 20) holds for every 100 s, not only
     /// on average over the flight.
     pub voltage_sign_changes_max_per_100s: u64,
-    /// [s] time a supply voltage sat at its limit while settled (either motor).
+    /// \[s\] time a supply voltage sat at its limit while settled (either motor).
     pub voltage_saturated_time_s: f64,
-    /// [s] the most settled saturated time (either motor) inside any 100 s window.
+    /// \[s\] the most settled saturated time (either motor) inside any 100 s window.
     pub voltage_saturated_max_per_100s_s: f64,
-    /// [s] time counted as settled for the two voltage figures.
+    /// \[s\] time counted as settled for the two voltage figures.
     pub settled_time_s: f64,
-    /// [mrad] largest |camera pointing angle α_x| (12.32) after the first 20 s.
+    /// \[mrad\] largest |camera pointing angle α_x| (12.32) after the first 20 s.
     pub camera_alpha_x_max_mrad: f64,
-    /// [mrad] largest |α_y| (12.33) after the first 20 s.
+    /// \[mrad\] largest |α_y| (12.33) after the first 20 s.
     pub camera_alpha_y_max_mrad: f64,
     /// [mrad/s] largest payload body rate |p|, |q| or |r| (as thesis 12.60) after the
     /// first 20 s.
     pub payload_rate_max_mradps: f64,
     /// [N·m] largest payload control torque on one axis after the first 20 s.
     pub control_torque_max_nm: f64,
-    /// [m] largest |position error| of the on-board estimate of C.
+    /// \[m\] largest |position error| of the on-board estimate of C.
     pub nav_position_error_max_m: Option<f64>,
     /// [m/s] largest |ground-velocity error| of the on-board estimate.
     pub nav_velocity_error_max_mps: Option<f64>,
-    /// [deg] largest |canopy heading error| of the on-board estimate.
+    /// \[deg\] largest |canopy heading error| of the on-board estimate.
     pub nav_heading_error_max_deg: Option<f64>,
     /// Mean normalised estimation error squared of [position; velocity] (6 states; null
     /// when the navigation filter is not running).
@@ -124,9 +124,9 @@ pub struct Summary {
     pub frames_from_fsw: u64,
     /// Messages the fsw rejected (from its telemetry).
     pub fsw_messages_rejected: u32,
-    /// [s] simulated time at the end of the run.
+    /// \[s\] simulated time at the end of the run.
     pub sim_time_s: f64,
-    /// [s] wall-clock time of the run (not stored in the log: logs are bit-identical).
+    /// \[s\] wall-clock time of the run (not stored in the log: logs are bit-identical).
     pub wall_time_s: f64,
 }
 
@@ -152,10 +152,10 @@ impl Summary {
 /// A supply voltage counts as saturated at this fraction of the driver's limit.
 pub const VOLTAGE_LIMIT_FRACTION: f64 = 0.999;
 
-/// [s] a heading command counts as settled this long after it last changed.
+/// \[s\] a heading command counts as settled this long after it last changed.
 pub const YAW_SETTLE_S: f64 = 200.0;
 
-/// [deg] a heading command counts as changed when it leaves this band around its value at
+/// \[deg\] a heading command counts as changed when it leaves this band around its value at
 /// its last change: a step of a heading profile always does, while the slowly varying
 /// command of the crab law (which follows the estimated wind) settles inside it.
 pub const HEADING_CMD_BAND_DEG: f64 = 1.0;
@@ -171,7 +171,7 @@ pub struct Accumulator {
     track_direction: Option<[f64; 2]>,
     heading_cmd_deg: Option<f64>,
     heading_cmd_changed_s: f64,
-    /// [deg] heading command of the latest tick (`None` without a heading law).
+    /// \[deg\] heading command of the latest tick (`None` without a heading law).
     heading_cmd_now_deg: Option<f64>,
     yaw_error_max_deg: Option<f64>,
     turn_high_dps: Option<f64>,
@@ -183,12 +183,12 @@ pub struct Accumulator {
     voltage_sign_changes: u64,
     voltage_saturated_ticks: u64,
     settled_ticks: u64,
-    /// [s] times of the settled sign changes and saturated ticks of the last 100 s.
+    /// \[s\] times of the settled sign changes and saturated ticks of the last 100 s.
     sign_change_window: VecDeque<f64>,
     saturated_window: VecDeque<f64>,
     sign_changes_max_window: u64,
     saturated_ticks_max_window: u64,
-    /// (time, continuous canopy heading [deg], North, East) at 1 Hz.
+    /// (time, continuous canopy heading \[deg\], North, East) at 1 Hz.
     track: Vec<(f64, f64, f64, f64)>,
     alpha_sum: f64,
     pitch_sum: f64,
@@ -202,7 +202,7 @@ pub struct Accumulator {
     control_torque_max_nm: f64,
 }
 
-/// [s] length of the sliding window of the chatter figures.
+/// \[s\] length of the sliding window of the chatter figures.
 pub const VOLTAGE_WINDOW_S: f64 = 100.0;
 
 /// Push `time_s` into a sliding window of events, drop those older than
@@ -215,7 +215,7 @@ fn window_count(window: &mut VecDeque<f64>, time_s: f64) -> u64 {
     window.len() as u64
 }
 
-/// [s] samples before this time are left out of the means (the release transient).
+/// \[s\] samples before this time are left out of the means (the release transient).
 pub const SETTLE_TIME_S: f64 = 500.0;
 
 impl Accumulator {
@@ -329,7 +329,7 @@ impl Accumulator {
     }
 
     /// Camera pointing, payload rate and control torque maxima after
-    /// [`ATTITUDE_SETTLE_S`]: ([|α_x|, |α_y|] [mrad], |ω_B| [mrad/s], largest |τ| on one
+    /// [`ATTITUDE_SETTLE_S`]: ([|α_x|, |α_y|] \[mrad\], |ω_B| [mrad/s], largest |τ| on one
     /// axis [N·m]).
     #[must_use]
     pub fn attitude_extremes(&self) -> ([f64; 2], f64, f64) {
@@ -340,31 +340,31 @@ impl Accumulator {
         )
     }
 
-    /// [deg] largest |β|.
+    /// \[deg\] largest |β|.
     #[must_use]
     pub fn max_abs_beta_deg(&self) -> f64 {
         self.max_abs_beta_deg
     }
 
-    /// [deg] mean α after settling.
+    /// \[deg\] mean α after settling.
     #[must_use]
     pub fn alpha_mean_deg(&self) -> Option<f64> {
         (self.samples_after_settle > 0).then(|| self.alpha_sum / self.samples_after_settle as f64)
     }
 
-    /// [deg] mean payload pitch after settling.
+    /// \[deg\] mean payload pitch after settling.
     #[must_use]
     pub fn payload_pitch_mean_deg(&self) -> Option<f64> {
         (self.samples_after_settle > 0).then(|| self.pitch_sum / self.samples_after_settle as f64)
     }
 
-    /// (max tension [N], max |power| [W], max |voltage| [V]).
+    /// (max tension \[N\], max |power| \[W\], max |voltage| \[V\]).
     #[must_use]
     pub fn motor_extremes(&self) -> (f64, f64, f64) {
         (self.max_tension_n, self.max_power_w, self.max_voltage_v)
     }
 
-    /// (sign changes, saturated time [s], settled time [s]) of the supply voltages while
+    /// (sign changes, saturated time \[s\], settled time \[s\]) of the supply voltages while
     /// settled, for a tick period `dt_s`.
     #[must_use]
     pub fn voltage_activity(&self, dt_s: f64) -> (u64, f64, f64) {
@@ -375,7 +375,7 @@ impl Accumulator {
         )
     }
 
-    /// (sign changes, saturated time [s]) of the worst 100 s window, for a tick period `dt_s`.
+    /// (sign changes, saturated time \[s\]) of the worst 100 s window, for a tick period `dt_s`.
     #[must_use]
     pub fn voltage_activity_worst_window(&self, dt_s: f64) -> (u64, f64) {
         (
@@ -384,32 +384,32 @@ impl Accumulator {
         )
     }
 
-    /// [m] largest |δa| commanded.
+    /// \[m\] largest |δa| commanded.
     #[must_use]
     pub fn max_abs_delta_a_m(&self) -> f64 {
         self.max_abs_delta_a_m
     }
 
-    /// [s] time spent saturated, for a tick period `dt_s`.
+    /// \[s\] time spent saturated, for a tick period `dt_s`.
     #[must_use]
     pub fn saturated_time_s(&self, dt_s: f64) -> f64 {
         self.saturated_ticks as f64 * dt_s
     }
 
-    /// [m] largest distance from the nominal ground track.
+    /// \[m\] largest distance from the nominal ground track.
     #[must_use]
     pub fn max_lateral_excursion_m(&self) -> f64 {
         self.max_lateral_m
     }
 
-    /// [m] signed distance of `north_east` from the nominal ground track.
+    /// \[m\] signed distance of `north_east` from the nominal ground track.
     #[must_use]
     pub fn lateral_of(&self, north_m: f64, east_m: f64) -> f64 {
         let dir = self.track_direction.unwrap_or([1.0, 0.0]);
         -dir[1] * north_m + dir[0] * east_m
     }
 
-    /// [deg] settled yaw tracking error.
+    /// \[deg\] settled yaw tracking error.
     #[must_use]
     pub fn yaw_tracking_error_max_deg(&self) -> Option<f64> {
         self.yaw_error_max_deg
@@ -421,7 +421,7 @@ impl Accumulator {
         (self.turn_high_dps, self.turn_low_dps)
     }
 
-    /// [m] diameter of the last full turn (see [`Summary::spiral_diameter_m`]).
+    /// \[m\] diameter of the last full turn (see [`Summary::spiral_diameter_m`]).
     #[must_use]
     pub fn spiral_diameter_m(&self) -> Option<f64> {
         let last = self.track.last()?;
@@ -446,7 +446,7 @@ impl Accumulator {
 /// Chi-square(6) two-sided 95 % bounds of the NEES of a 6-state estimate, one sample.
 pub const NEES_6_BOUNDS_95: (f64, f64) = (1.237_344, 14.449_375);
 
-/// [s] attitude figures (camera pointing, payload rates, control torque) are counted
+/// \[s\] attitude figures (camera pointing, payload rates, control torque) are counted
 /// from this time on: the first seconds acquire θ_d from the level release attitude.
 pub const ATTITUDE_SETTLE_S: f64 = 20.0;
 
@@ -456,7 +456,7 @@ pub const PREDICTION_ERROR_FLOOR_MPS: f64 = 1.0;
 /// Density-error windows (issue 4): early = mean |error| over [100, 1000] s; final =
 /// mean over the last 1000 s of the flight.
 pub const DENSITY_EARLY_WINDOW_S: (f64, f64) = (100.0, 1000.0);
-/// [s] length of the final density-error window.
+/// \[s\] length of the final density-error window.
 pub const DENSITY_FINAL_WINDOW_S: f64 = 1000.0;
 
 /// Running statistics of the on-board estimation, against the truth, once per tick.
@@ -473,7 +473,7 @@ pub struct EstimationStats {
     wind_samples: u64,
     wind_error_max_mps: Option<f64>,
     wind_prediction_error_max_pct: Option<f64>,
-    /// (time [s], |density error| [%]) at every tick with an estimate.
+    /// (time \[s\], |density error| [%]) at every tick with an estimate.
     density_errors: Vec<(f64, f64)>,
     /// The last tick's values (NaN where not available), for the run's series.
     pub last: EstimationSample,
@@ -482,11 +482,11 @@ pub struct EstimationStats {
 /// One tick's estimation errors (NaN where not available).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EstimationSample {
-    /// [m] |position error|.
+    /// \[m\] |position error|.
     pub nav_position_error_m: f64,
     /// [m/s] |velocity error|.
     pub nav_velocity_error_mps: f64,
-    /// [deg] |heading error|.
+    /// \[deg\] |heading error|.
     pub nav_heading_error_deg: f64,
     /// [m/s] |wind error| (raw estimate).
     pub wind_error_mps: f64,

@@ -21,13 +21,13 @@ pub struct StepTiming {
     pub scenario: String,
     /// fsw steps timed (the fsw ticks and, in the fast attitude loop, the attitude sub-ticks).
     pub ticks: u64,
-    /// [µs] median step time.
+    /// \[µs\] median step time.
     pub median_us: f64,
-    /// [µs] 99th percentile.
+    /// \[µs\] 99th percentile.
     pub p99_us: f64,
-    /// [µs] longest step.
+    /// \[µs\] longest step.
     pub worst_us: f64,
-    /// [µs] mean step time.
+    /// \[µs\] mean step time.
     pub mean_us: f64,
     /// Share of the step period (the tick, or the attitude sub-tick) the median step takes.
     pub median_load: f64,

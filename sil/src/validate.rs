@@ -482,9 +482,9 @@ pub fn prediction_density_checks(prediction: &Summary, density: &Summary) -> Vec
     ]
 }
 
-/// [s] The window at the start of the §13.1.3.3 turn (t0 ≤ t < t1) where both errors rise.
+/// \[s\] The window at the start of the §13.1.3.3 turn (t0 ≤ t < t1) where both errors rise.
 const TURN_WINDOW_S: (f64, f64) = (500.0, 700.0);
-/// [s] A window after the §13.1.3.3 turn, compared with the straight twin at equal altitude.
+/// \[s\] A window after the §13.1.3.3 turn, compared with the straight twin at equal altitude.
 const AFTER_TURN_WINDOW_S: (f64, f64) = (2000.0, 3000.0);
 /// Seeds over which the 9-DOF maneuver's ratios are averaged.
 const NINE_DOF_MANEUVER_SEEDS: u64 = 6;

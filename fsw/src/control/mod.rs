@@ -14,24 +14,24 @@ use crate::config::{check, ConfigError};
 pub struct MotorControlParams {
     /// [V/rad] proportional gain K_control (11.22). Default 3, range (0, 1000].
     pub gain_v_per_rad: f32,
-    /// [V] supply-voltage limit e_a,max. Default 0.1, range (0, 100].
+    /// \[V\] supply-voltage limit e_a,max. Default 0.1, range (0, 100].
     pub max_supply_voltage_v: f32,
-    /// [m] pulley radius R_m as known on board (11.23). Default 0.04775, range (0, 1].
+    /// \[m\] pulley radius R_m as known on board (11.23). Default 0.04775, range (0, 1].
     pub pulley_radius_m: f32,
-    /// [rad] pulley-angle error below which no voltage is applied (not in the thesis: the
+    /// \[rad\] pulley-angle error below which no voltage is applied (not in the thesis: the
     /// P loop alone rings around its set point, flipping the voltage every tick).
     /// Default 0.004 (0.2 mm of line), range [0, 1].
     pub deadband_rad: f32,
-    /// [Hz] cut-off of a first-order low-pass on the δa command before the line split
+    /// \[Hz\] cut-off of a first-order low-pass on the δa command before the line split
     /// (command shaping: with noisy state estimates the guidance output carries
     /// millimetres of noise that would reverse the motors every tick). 0 = off (the
     /// thesis' loop). Default 0, range [0, 50].
     pub command_cutoff_hz: f32,
-    /// [m] |δa| below which both lines are held at rest (a neutral zone around zero, so
+    /// \[m\] |δa| below which both lines are held at rest (a neutral zone around zero, so
     /// noise on a near-zero command does not alternate the two motors). Default 0
     /// (off), range [0, 0.05].
     pub neutral_zone_m: f32,
-    /// [m] half-width h of a play (backlash) operator on the δa command after the
+    /// \[m\] half-width h of a play (backlash) operator on the δa command after the
     /// low-pass: the line reference holds until the command leaves ±h around it, then
     /// follows it at distance h. A noise swing smaller than 2h never reverses a motor;
     /// the reference is within h of the command at every tick. 0 = off. Default 0, range
@@ -93,9 +93,9 @@ pub fn split_deflection(delta_a_m: f32) -> [f32; 2] {
 /// Output of the motor loops for one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotorCommand {
-    /// [m] desired left, right line deflection.
+    /// \[m\] desired left, right line deflection.
     pub line_deflection_desired_m: [f32; 2],
-    /// [V] supply voltage, left and right.
+    /// \[V\] supply voltage, left and right.
     pub supply_voltage_v: [f32; 2],
 }
 
@@ -142,7 +142,7 @@ impl CommandShaper {
         }
     }
 
-    /// [m] the shaped δa for this tick's guidance output `delta_a_m`, ticks `dt_s` apart:
+    /// \[m\] the shaped δa for this tick's guidance output `delta_a_m`, ticks `dt_s` apart:
     /// exact first-order low-pass (α = 1 − e^(−2π f_c Δt)) seeded with the first command,
     /// then the play of half-width `command_hysteresis_m`, then zero inside the neutral zone.
     ///

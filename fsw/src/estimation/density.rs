@@ -15,8 +15,8 @@
 //! number" and "ρ0: model input variance" (0.1 in Table 13.2, while Qc = 0.01 = 0.1²):
 //! ρ0·w is a realisation of the process noise (standard deviation ρ0 = √Qc, entering
 //! through B_d as Γc = −Bc does), i.e. the simulated truth input of the thesis' reference
-//! [4], not something an estimator can know. The filter propagates the expectation,
-//! E[w] = 0, so the prediction is x̄_k = Φ·x̂_{k−1}, and the noise is accounted for by Q_d
+//! \[4\], not something an estimator can know. The filter propagates the expectation,
+//! E\[w\] = 0, so the prediction is x̄_k = Φ·x̂_{k−1}, and the noise is accounted for by Q_d
 //! in 13.49. (A "random number between 0 and 1" with mean ½ would instead add a constant
 //! bias B_d·ρ0/2 per step that no model term justifies; and the fsw must be deterministic.)
 //! ρ0 therefore is not a parameter here; Qc is.
@@ -59,9 +59,9 @@ pub const MAX_WINDOW_SAMPLES: usize = 128;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DensityEkfParams {
-    /// [kg] system mass m of 13.47 (payload 200 + canopy 0.45·3.14). Default 201.413, range (0, 10000].
+    /// \[kg\] system mass m of 13.47 (payload 200 + canopy 0.45·3.14). Default 201.413, range (0, 10000].
     pub mass_kg: f32,
-    /// [m²] canopy area S of 13.47. Default 3.14, range (0, 1000].
+    /// \[m²\] canopy area S of 13.47. Default 3.14, range (0, 1000].
     pub canopy_area_m2: f32,
     /// Drag coefficient C_D of the whole vehicle on the canopy area: the canopy's trim
     /// C_D of thesis §5.1 (0.2783 at α = 27.8°) plus the payload's C_DB·S_B/S (Table 9.1:
@@ -84,9 +84,9 @@ pub struct DensityEkfParams {
     pub initial_variance_kg2_m6: f32,
     /// Samples N of the airspeed line fit (3 = thesis 13.48). Default 101 (2 s at 50 Hz), range [3, 128].
     pub derivative_window_samples: u16,
-    /// [s] a gap between air-data samples longer than this restarts the fit window. Default 0.1, range (0, 10].
+    /// \[s\] a gap between air-data samples longer than this restarts the fit window. Default 0.1, range (0, 10].
     pub max_sample_gap_s: f32,
-    /// [s] corrections needed before the estimate is flagged valid. Default 60, range [0, 1e5].
+    /// \[s\] corrections needed before the estimate is flagged valid. Default 60, range [0, 1e5].
     pub settle_time_s: f32,
 }
 
@@ -167,11 +167,11 @@ impl DensityEkfParams {
 /// One air-data sample for the filter.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DensityMeasurement {
-    /// [µs] time of validity since release.
+    /// \[µs\] time of validity since release.
     pub time_us: u64,
     /// [m/s] measured airspeed Va_m (13.19). Invalid: NaN or ≤ 0.
     pub airspeed_mps: f32,
-    /// [rad] air-relative flight-path angle γa, positive climbing (13.41). Invalid: NaN or |γa| ≥ π/2.
+    /// \[rad\] air-relative flight-path angle γa, positive climbing (13.41). Invalid: NaN or |γa| ≥ π/2.
     pub flight_path_angle_rad: f32,
     /// Sample is usable.
     pub valid: bool,
@@ -191,7 +191,7 @@ impl From<&interfaces::AirData> for DensityMeasurement {
 /// Output of the density filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DensityEstimate {
-    /// [µs] time of validity: the newest sample used (0 before any).
+    /// \[µs\] time of validity: the newest sample used (0 before any).
     pub time_us: u64,
     /// [kg/m³] density estimate at `time_us` (x̂ propagated from the fit centre).
     pub density_kg_m3: f32,
@@ -222,13 +222,13 @@ pub struct DensityEkf {
     /// Samples in the window.
     len: usize,
     last_sample_us: Option<u64>,
-    /// [µs] time of x, P (fit centre of the last correction).
+    /// \[µs\] time of x, P (fit centre of the last correction).
     state_time_us: Option<i64>,
     x: f32,
     p: f32,
     /// [1/s] A_c of the last step (to propagate the output to the newest sample).
     a_c: f32,
-    /// [s] newest sample time minus state time.
+    /// \[s\] newest sample time minus state time.
     output_lag_s: f32,
     corrected_s: f32,
     last_rate: f32,
@@ -324,7 +324,7 @@ impl DensityEkf {
     }
 
     /// Least-squares line through the newest `n` samples (13.48 generalised): centre time
-    /// offset [s] from the newest sample, mean airspeed, slope, mean flight-path angle.
+    /// offset \[s\] from the newest sample, mean airspeed, slope, mean flight-path angle.
     fn fit(&self, n: usize, newest_us: u64) -> Option<Fit> {
         let mut st = 0.0f32;
         let mut sv = 0.0f32;

@@ -49,11 +49,11 @@ use crate::config::{check, ConfigError};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WindEstimatorParams {
-    /// [Hz] cut-off frequency fc of the low-pass 13.35 (ωc = 2π fc). Thesis 0.1, range (0, 100].
+    /// \[Hz\] cut-off frequency fc of the low-pass 13.35 (ωc = 2π fc). Thesis 0.1, range (0, 100].
     pub cutoff_hz: f32,
     /// [m/s] 1-σ airspeed error σVa (Table 13.1). Thesis 0.2, range [0, 100].
     pub airspeed_sigma_mps: f32,
-    /// [rad] 1-σ error of γa and of χa, σγa = σχa (Table 13.1). Thesis 1° = 0.017453, range [0, 1].
+    /// \[rad\] 1-σ error of γa and of χa, σγa = σχa (Table 13.1). Thesis 1° = 0.017453, range [0, 1].
     pub air_angle_sigma_rad: f32,
     /// [m/s] 1-σ error of each ground-velocity component σx = σy = σz (Table 13.1). Thesis 0.1,
     /// range [0, 100].
@@ -112,9 +112,9 @@ pub struct WindMeasurement {
     pub ground_velocity_ned_mps: [f32; 3],
     /// [m/s] airspeed Va (in the SIL: of the canopy mass centre P), ≥ 0. Invalid: NaN.
     pub airspeed_mps: f32,
-    /// [rad] air-relative flight-path angle γa, positive climbing, in [−π/2, π/2]. Invalid: NaN.
+    /// \[rad\] air-relative flight-path angle γa, positive climbing, in [−π/2, π/2]. Invalid: NaN.
     pub flight_path_angle_rad: f32,
-    /// [rad] air-relative heading χa from North towards East (any finite value). Invalid: NaN.
+    /// \[rad\] air-relative heading χa from North towards East (any finite value). Invalid: NaN.
     pub heading_angle_rad: f32,
 }
 
@@ -299,7 +299,7 @@ impl WindEstimator {
     }
 
     /// One step: direct wind (13.2), low-pass (13.35), predicted errors (13.5–13.14).
-    /// `dt_s` [s] is the time since the previous call (≥ 0).
+    /// `dt_s` \[s\] is the time since the previous call (≥ 0).
     pub fn update(&mut self, m: &WindMeasurement, dt_s: f32) -> WindEstimate {
         let dt_ok = dt_s.is_finite() && dt_s >= 0.0;
         let inputs_ok = m.ground_velocity_ned_mps.iter().all(|v| v.is_finite())

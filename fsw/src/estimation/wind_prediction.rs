@@ -55,22 +55,22 @@ const FIT_CAPACITY: usize = HISTORY_CAPACITY + 1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WindPredictorParams {
-    /// [s] times Tf at which the profile is refitted (§13.1.4), strictly increasing, each ≥ 0,
+    /// \[s\] times Tf at which the profile is refitted (§13.1.4), strictly increasing, each ≥ 0,
     /// at most 16. Default [300, 650, 1100, 1650, 2200, 3000].
     pub update_times_s: Vec<f32, MAX_UPDATE_TIMES>,
     /// [m/s] lower bound of a1. Thesis 15, range [−1000, 1000].
     pub a1_min_mps: f32,
     /// [m/s] upper bound of a1. Thesis 35, range [a1_min, 1000].
     pub a1_max_mps: f32,
-    /// [km] lower bound of a2. Thesis 20, range [−100, 1000].
+    /// \[km\] lower bound of a2. Thesis 20, range [−100, 1000].
     pub a2_min_km: f32,
-    /// [km] upper bound of a2. Thesis 38, range [a2_min, 1000].
+    /// \[km\] upper bound of a2. Thesis 38, range [a2_min, 1000].
     pub a2_max_km: f32,
-    /// [km] lower bound of a3. Thesis 1, range (0, 1000].
+    /// \[km\] lower bound of a3. Thesis 1, range (0, 1000].
     pub a3_min_km: f32,
-    /// [km] upper bound of a3. Thesis 11, range [a3_min, 1000].
+    /// \[km\] upper bound of a3. Thesis 11, range [a3_min, 1000].
     pub a3_max_km: f32,
-    /// [s] initial length of the averaging bins of the history. Default 5, range (0, 3600].
+    /// \[s\] initial length of the averaging bins of the history. Default 5, range (0, 3600].
     pub sample_interval_s: f32,
     /// Fewest samples for a fit. Default 8, range [4, 256].
     pub min_samples: u32,
@@ -201,11 +201,11 @@ impl WindPredictorParams {
 pub struct LogisticFit {
     /// [m/s] a1 of 13.33 (wind speed aloft), within its bounds.
     pub a1_mps: f32,
-    /// [km] a2 of 13.33 (altitude of half speed), within its bounds.
+    /// \[km\] a2 of 13.33 (altitude of half speed), within its bounds.
     pub a2_km: f32,
-    /// [km] a3 of 13.33 (altitude scale), within its bounds.
+    /// \[km\] a3 of 13.33 (altitude scale), within its bounds.
     pub a3_km: f32,
-    /// [rad] direction the wind blows towards, from North towards East, in (−π, π].
+    /// \[rad\] direction the wind blows towards, from North towards East, in (−π, π].
     pub direction_rad: f32,
     /// [m/s] RMS over the samples of |w_sample − w_fit| (horizontal vector residual).
     pub residual_rms_mps: f32,
@@ -215,10 +215,10 @@ pub struct LogisticFit {
     pub samples_used: u32,
     /// Levenberg–Marquardt iterations taken.
     pub iterations: u32,
-    /// [s] time of the data of this fit: the tick at which its update time was reached (for
+    /// \[s\] time of the data of this fit: the tick at which its update time was reached (for
     /// an update queued behind a running fit job, the tick its own job started).
     pub fit_time_s: f32,
-    /// [s] time at which the fit was finished and published: `fit_time_s` for a blocking fit
+    /// \[s\] time at which the fit was finished and published: `fit_time_s` for a blocking fit
     /// ([`WindPredictor::fit_now`]), up to a few seconds later for an incremental one
     /// ([`WindPredictor::step_fit`], [`FIT_EVALUATIONS_PER_STEP`]).
     pub completed_time_s: f32,
@@ -226,7 +226,7 @@ pub struct LogisticFit {
     pub updates_done: u32,
 }
 
-/// Wind speed of the profile 13.33 at `altitude_m` [m]: a1 / (1 + exp((a2 − h) / a3)), h, a2,
+/// Wind speed of the profile 13.33 at `altitude_m` \[m\]: a1 / (1 + exp((a2 − h) / a3)), h, a2,
 /// a3 in km. NaN when a3 ≤ 0 or an input is not finite.
 #[must_use]
 pub fn logistic_wind_mps(a1_mps: f32, a2_km: f32, a3_km: f32, altitude_m: f32) -> f32 {
@@ -398,13 +398,13 @@ struct Sums {
 /// Fixed size: the snapshot is 2 × 257 floats.
 #[derive(Debug, Clone)]
 struct FitJob {
-    /// [km] altitudes of the samples (first `n`).
+    /// \[km\] altitudes of the samples (first `n`).
     h_km: [f32; FIT_CAPACITY],
     /// [m/s] wind along the fitted direction (first `n`).
     y_mps: [f32; FIT_CAPACITY],
     /// Samples in the snapshot (≤ 257).
     n: usize,
-    /// Bounds of (a1 [m/s], a2 [km], a3 [km]) and the LM iteration limit (§13.1.4).
+    /// Bounds of (a1 [m/s], a2 \[km\], a3 \[km\]) and the LM iteration limit (§13.1.4).
     lo: [f32; 3],
     hi: [f32; 3],
     max_iterations: u32,
@@ -779,7 +779,7 @@ impl WindPredictor {
         &self.params
     }
 
-    /// Add a sample: `altitude_m` [m] above the surface, `time_s` [s] (non-decreasing),
+    /// Add a sample: `altitude_m` \[m\] above the surface, `time_s` \[s\] (non-decreasing),
     /// `wind_ne_mps` [m/s] North and East wind (the filtered estimate). `false` if refused.
     pub fn push(&mut self, altitude_m: f32, time_s: f32, wind_ne_mps: [f32; 2]) -> bool {
         let finite = altitude_m.is_finite() && time_s.is_finite() && wind_ne_mps.iter().all(|v| v.is_finite());
@@ -844,7 +844,7 @@ impl WindPredictor {
         self.bin_length_s *= 2.0;
     }
 
-    /// Consume the update times reached at `time_s` [s]; `true` if there was one (several
+    /// Consume the update times reached at `time_s` \[s\]; `true` if there was one (several
     /// passed at once count as one).
     fn take_due_updates(&mut self, time_s: f32) -> bool {
         let mut due = false;
@@ -858,7 +858,7 @@ impl WindPredictor {
         due
     }
 
-    /// Blocking: refit in this call if `time_s` [s] has reached the next update time
+    /// Blocking: refit in this call if `time_s` \[s\] has reached the next update time
     /// (several passed at once give one fit), as [`WindPredictor::fit_now`]. `true` when a
     /// new fit was accepted. For tests and tools; the flight software calls
     /// [`WindPredictor::step_fit`], which spreads the same fit over ticks.
@@ -869,7 +869,7 @@ impl WindPredictor {
         self.take_due_updates(time_s) && self.fit_now(time_s)
     }
 
-    /// Incremental refit (§13.1.4), to be called at every tick with its time `time_s` [s].
+    /// Incremental refit (§13.1.4), to be called at every tick with its time `time_s` \[s\].
     ///
     /// * When `time_s` reaches the next update time (several passed at once count as one)
     ///   and no fit job is running, the data so far are copied into the job (the snapshot)
@@ -1037,7 +1037,7 @@ impl WindPredictor {
     pub fn last_step_work(&self) -> u32 {
         self.last_step_work
     }
-    /// [m/s] predicted North and East wind at `altitude_m` [m] from the last accepted fit;
+    /// [m/s] predicted North and East wind at `altitude_m` \[m\] from the last accepted fit;
     /// `None` before the first fit or for a non-finite altitude.
     #[must_use]
     pub fn predict(&self, altitude_m: f32) -> Option<[f32; 2]> {
@@ -1077,7 +1077,7 @@ impl WindPredictor {
         self.history.len()
     }
 
-    /// [s] current averaging-bin length (doubles at each compaction of the history).
+    /// \[s\] current averaging-bin length (doubles at each compaction of the history).
     #[must_use]
     pub fn bin_length_s(&self) -> f32 {
         self.bin_length_s

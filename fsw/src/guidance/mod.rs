@@ -34,9 +34,9 @@ pub enum GuidanceMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeadingStep {
-    /// [s] time the step takes effect.
+    /// \[s\] time the step takes effect.
     pub start_time_s: f32,
-    /// [deg] commanded canopy heading ψ_c, from North.
+    /// \[deg\] commanded canopy heading ψ_c, from North.
     pub heading_deg: f32,
 }
 
@@ -51,31 +51,31 @@ pub struct GuidanceParams {
     /// [rad/s] inner-loop (yaw-rate) bandwidth ω_r (10.12). Thesis: 100. Range (0, 1000].
     /// The discrete loop uses min(ω_r, 1/Δt): at the 100 Hz tick, ω_r = 100 is deadbeat.
     pub yaw_rate_bandwidth_radps: f32,
-    /// [m] saturation |δa| ≤ δ_max (§10.2). Default 0.1, range (0, 1].
+    /// \[m\] saturation |δa| ≤ δ_max (§10.2). Default 0.1, range (0, 1].
     pub max_delta_a_m: f32,
     /// Heading profile for `heading_profile` (at most 8 steps, times increasing). Headings
     /// are continuous (unwrapped), as in thesis 10.15: from 0°, a step to 180° turns right
     /// and a later step back to 0° turns left; 360° is one full right turn. Before the
     /// first step no deflection is commanded.
     pub heading_profile: Vec<HeadingStep, MAX_HEADING_STEPS>,
-    /// [m] deflection of `constant_deflection`. Default 0.1, range [−1, 1].
+    /// \[m\] deflection of `constant_deflection`. Default 0.1, range [−1, 1].
     pub constant_delta_a_m: f32,
-    /// [s] start of `constant_deflection`. Default 300, range [0, ∞).
+    /// \[s\] start of `constant_deflection`. Default 300, range [0, ∞).
     pub constant_start_time_s: f32,
-    /// [s] end of `constant_deflection` (zero deflection from then on). Default ∞ (held to
+    /// \[s\] end of `constant_deflection` (zero deflection from then on). Default ∞ (held to
     /// touchdown), range (`constant_start_time_s`, ∞].
     pub constant_end_time_s: f32,
     /// [m/m] k1 of the lateral law 10.16 (δa per metre off track). Thesis 5e-5, range [0, 1].
     pub lateral_position_gain: f32,
     /// [m/(m/s)] k2 of 10.16 (δa per m/s of lateral velocity). Thesis 1e-2, range [0, 10].
     pub lateral_velocity_gain: f32,
-    /// [deg] direction of the nominal ground track through the release point, from North.
+    /// \[deg\] direction of the nominal ground track through the release point, from North.
     /// Default 0, range [−360, 360].
     pub track_heading_deg: f32,
-    /// [m] look-ahead distance of the crab law's intercept: intercept angle
+    /// \[m\] look-ahead distance of the crab law's intercept: intercept angle
     /// −atan(y / L). Default 1000, range (0, 1e6].
     pub crab_lookahead_m: f32,
-    /// [deg] largest intercept angle of the crab law. Default 30, range [0, 90].
+    /// \[deg\] largest intercept angle of the crab law. Default 30, range [0, 90].
     pub crab_max_intercept_deg: f32,
 }
 
@@ -205,9 +205,9 @@ pub fn wrap_pi(a: f32) -> f32 {
 pub struct NdiOutput {
     /// [rad/s] commanded yaw rate r_c (10.11).
     pub yaw_rate_cmd_radps: f32,
-    /// [m] δa_d before saturation (10.14).
+    /// \[m\] δa_d before saturation (10.14).
     pub delta_a_desired_m: f32,
-    /// [m] δa after saturation.
+    /// \[m\] δa after saturation.
     pub delta_a_m: f32,
     /// |δa_d| > δ_max.
     pub saturated: bool,
@@ -272,11 +272,11 @@ impl NdiHeading {
 /// What guidance commands in one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GuidanceOutput {
-    /// [m] δa to apply.
+    /// \[m\] δa to apply.
     pub delta_a_m: f32,
-    /// [m] δa the law asked for (NaN when none is active).
+    /// \[m\] δa the law asked for (NaN when none is active).
     pub delta_a_desired_m: f32,
-    /// [rad] heading command (NaN when none).
+    /// \[rad\] heading command (NaN when none).
     pub heading_cmd_rad: f32,
     /// [rad/s] yaw-rate command (NaN when none).
     pub yaw_rate_cmd_radps: f32,

@@ -13,7 +13,7 @@ use crate::guidance::wrap_pi;
 
 /// |cos θ| below which the Euler kinematics are not propagated (gimbal lock).
 const MIN_COS_THETA: f32 = 1.0e-3;
-/// [s] Longest interval propagated in one step (a longer gap only grows the variance).
+/// \[s\] Longest interval propagated in one step (a longer gap only grows the variance).
 const MAX_PROPAGATION_S: f32 = 1.0;
 
 /// Euler-rate matrix E(φ, θ) (body rates → Euler rates); `None` near θ = ±90°.
@@ -111,7 +111,7 @@ impl LowPass3 {
 /// Tuning of the attitude filters (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeTuning {
-    /// [rad] Euler-angle measurement σ.
+    /// \[rad\] Euler-angle measurement σ.
     pub angle_sigma_rad: f32,
     /// [rad/s] canopy body-rate measurement σ.
     pub rate_sigma_radps: f32,
@@ -160,13 +160,13 @@ impl CanopyAttitudeFilter {
         }
     }
 
-    /// [rad] [φ, θ, ψ] with ψ continuous; `None` before the first sample.
+    /// \[rad\] [φ, θ, ψ] with ψ continuous; `None` before the first sample.
     #[must_use]
     pub fn euler_rad(&self) -> Option<[f32; 3]> {
         self.euler
     }
 
-    /// [rad²] variance of φ, θ, ψ.
+    /// \[rad²\] variance of φ, θ, ψ.
     #[must_use]
     pub fn variance_rad2(&self) -> [f32; 3] {
         self.var
@@ -228,7 +228,7 @@ impl CanopyAttitudeFilter {
 }
 
 /// Payload attitude and gyro bias: a 6-state extended Kalman filter on
-/// x = [φ, θ, ψ, b_p, b_q, b_r] ([rad], [rad/s], ψ continuous).
+/// x = [φ, θ, ψ, b_p, b_q, b_r] (\[rad\], [rad/s], ψ continuous).
 ///
 /// Propagation at each gyro sample ω_m (the plant's discrete gyro reports the interval
 /// average, so it is applied over the interval that ends at its time of validity):
@@ -269,7 +269,7 @@ impl PayloadAttitudeFilter {
         }
     }
 
-    /// [rad] [φ, θ, ψ] with ψ continuous; `None` before the first attitude sample.
+    /// \[rad\] [φ, θ, ψ] with ψ continuous; `None` before the first attitude sample.
     #[must_use]
     pub fn euler_rad(&self) -> Option<[f32; 3]> {
         self.x.map(|x| [x.x, x.y, x.z])

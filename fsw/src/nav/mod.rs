@@ -50,11 +50,11 @@ use position::{PosVelFilter, PosVelTuning};
 /// Vehicle state as known on board.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NavEstimate {
-    /// [m] NED position of C. Invalid: NaN.
+    /// \[m\] NED position of C. Invalid: NaN.
     pub position_ned_m: [f32; 3],
     /// [m/s] NED ground velocity of C. Invalid: NaN.
     pub velocity_ned_mps: [f32; 3],
-    /// [rad] canopy yaw ψ in (−π, π]. Invalid: NaN.
+    /// \[rad\] canopy yaw ψ in (−π, π]. Invalid: NaN.
     pub heading_rad: f32,
     /// [m/s] airspeed. Invalid: NaN.
     pub airspeed_mps: f32,
@@ -78,13 +78,13 @@ impl NavEstimate {
 pub struct NavTelemetry {
     /// Mode of the last step.
     pub mode: NavMode,
-    /// [m] NED position σ of C.
+    /// \[m\] NED position σ of C.
     pub position_sigma_m: [f32; 3],
     /// [m/s] NED velocity σ of C.
     pub velocity_sigma_mps: [f32; 3],
-    /// [rad] canopy [φ, θ, ψ] σ.
+    /// \[rad\] canopy [φ, θ, ψ] σ.
     pub canopy_euler_sigma_rad: [f32; 3],
-    /// [rad] payload [φ, θ, ψ] σ.
+    /// \[rad\] payload [φ, θ, ψ] σ.
     pub payload_euler_sigma_rad: [f32; 3],
     /// [rad/s] payload gyro-bias estimate, body axes.
     pub gyro_bias_radps: [f32; 3],
@@ -119,7 +119,7 @@ pub struct Navigator {
     air: LowPass3,
     /// Payload gyro low-pass of thesis eq. 12.25 (both modes).
     gyro_lpf: LowPass3,
-    /// [rad] attitude-sample angle σ (pass-through σ).
+    /// \[rad\] attitude-sample angle σ (pass-through σ).
     angle_sigma_rad: f32,
     /// Pass-through payload [φ, θ, ψ] and its time: the last attitude sample, carried
     /// forward by the gyro samples after it (the fast attitude loop's sub-ticks).
@@ -397,7 +397,7 @@ impl Navigator {
         })
     }
 
-    /// [rad] latest measured left, right pulley angle (`None` before the first sample).
+    /// \[rad\] latest measured left, right pulley angle (`None` before the first sample).
     #[must_use]
     pub fn pulley_angles_rad(&self) -> Option<[f32; 2]> {
         self.measured.pulley_angle_rad
@@ -413,7 +413,7 @@ impl Navigator {
         self.pos_vel.axes().map(|a| [a[0].p, a[1].p, a[2].p])
     }
 
-    /// Covariance of [p_N, p_E, p_D, v_N, v_E, v_D] ([m²], [m²/s], [m²/s²]); cross-axis
+    /// Covariance of [p_N, p_E, p_D, v_N, v_E, v_D] (\[m²\], [m²/s], [m²/s²]); cross-axis
     /// blocks are exactly zero (decoupled axes). In pass-through: diag(σ_p², σ_v²) of the
     /// fix (the measurement is the estimate). `None` before the first fix.
     #[must_use]
@@ -443,7 +443,7 @@ impl Navigator {
     }
 
     /// Normalised estimation error squared of [pos; vel] against a truth
-    /// ([m] NED position, [m/s] NED ground velocity of C, f64 as the plant has them): Σ_axes eᵢᵀ Pᵢ⁻¹ eᵢ over the
+    /// (\[m\] NED position, [m/s] NED ground velocity of C, f64 as the plant has them): Σ_axes eᵢᵀ Pᵢ⁻¹ eᵢ over the
     /// per-axis 2×2 blocks (= eᵀ P⁻¹ e with the 6×6 covariance). Chi-square with 6 dof when
     /// the filter is consistent. `None` before the first fix, in pass-through or when a
     /// block is singular.
@@ -463,7 +463,7 @@ impl Navigator {
         nees.is_finite().then_some(nees)
     }
 
-    /// [m] NED position σ (NaN before the first fix).
+    /// \[m\] NED position σ (NaN before the first fix).
     #[must_use]
     pub fn position_sigma_m(&self) -> [f32; 3] {
         self.position_velocity_covariance()
@@ -492,7 +492,7 @@ impl Navigator {
         self.pos_vel.last_nis()
     }
 
-    /// [rad] canopy [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
+    /// \[rad\] canopy [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
     #[must_use]
     pub fn canopy_euler_rad(&self) -> Option<[f32; 3]> {
         match self.mode {
@@ -501,7 +501,7 @@ impl Navigator {
         }
     }
 
-    /// [rad] canopy [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
+    /// \[rad\] canopy [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
     #[must_use]
     pub fn canopy_euler_sigma_rad(&self) -> [f32; 3] {
         match self.mode {
@@ -511,7 +511,7 @@ impl Navigator {
         }
     }
 
-    /// [rad] payload [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
+    /// \[rad\] payload [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
     #[must_use]
     pub fn payload_euler_rad(&self) -> Option<[f32; 3]> {
         match self.mode {
@@ -520,7 +520,7 @@ impl Navigator {
         }
     }
 
-    /// [rad] payload [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
+    /// \[rad\] payload [φ, θ, ψ] σ (pass-through: the measurement σ; NaN before the first sample).
     #[must_use]
     pub fn payload_euler_sigma_rad(&self) -> [f32; 3] {
         match self.mode {

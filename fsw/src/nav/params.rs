@@ -24,7 +24,7 @@ pub enum NavMode {
 pub struct NavParams {
     /// Filter or pass-through. Default `filter`. Meant to stay fixed for a run.
     pub mode: NavMode,
-    /// [m] nav-fix position noise σ per axis. Default 1.0, range (0, 1000].
+    /// \[m\] nav-fix position noise σ per axis. Default 1.0, range (0, 1000].
     pub fix_position_sigma_m: f32,
     /// [m/s] nav-fix ground-velocity noise σ per axis. Default 0.1, range (0, 100].
     pub fix_velocity_sigma_mps: f32,
@@ -32,19 +32,19 @@ pub struct NavParams {
     pub accel_sigma_horizontal_mps2: f32,
     /// [m/s²] Singer model: RMS vertical (D) acceleration of C. Default 0.2, range (0, 50].
     pub accel_sigma_vertical_mps2: f32,
-    /// [s] Singer model: correlation time of the acceleration. Default 5, range [0.1, 1000].
+    /// \[s\] Singer model: correlation time of the acceleration. Default 5, range [0.1, 1000].
     pub accel_time_constant_s: f32,
-    /// [deg] attitude-sample Euler angle noise σ (canopy and payload). Default 1.0, range (0, 90].
+    /// \[deg\] attitude-sample Euler angle noise σ (canopy and payload). Default 1.0, range (0, 90].
     pub attitude_sigma_deg: f32,
     /// [deg/s] attitude-sample body-rate noise σ (canopy). Default 0.1, range [0, 100].
     pub rate_sigma_dps: f32,
     /// [deg/√s] extra angle random walk of the attitude filters (covers rate
     /// discretisation, the gyro scale factor and timing). Default 0.05, range [0, 100].
     pub attitude_random_walk_deg_rts: f32,
-    /// [Hz] optional first-order low-pass cut-off on the canopy body rates handed to the
+    /// \[Hz\] optional first-order low-pass cut-off on the canopy body rates handed to the
     /// NDI law; 0 passes the measured rates through without lag. Default 0, range [0, 1000].
     pub canopy_rate_cutoff_hz: f32,
-    /// [Hz] payload gyro low-pass cut-off f_cut of thesis eq. 12.25 (ω_c = 2π·f_cut).
+    /// \[Hz\] payload gyro low-pass cut-off f_cut of thesis eq. 12.25 (ω_c = 2π·f_cut).
     /// Default 10, range (0, 1000].
     pub gyro_cutoff_hz: f32,
     /// [rad/√s] gyro rate-noise density σ_gv (eq. 12.23). Default √10·1e-7, range [0, 1].
@@ -58,9 +58,9 @@ pub struct NavParams {
     pub gyro_bias_random_walk: f32,
     /// [m/s] airspeed noise σ. Default 0.2, range (0, 100].
     pub airspeed_sigma_mps: f32,
-    /// [deg] α, β noise σ. Default 1.0, range (0, 90].
+    /// \[deg\] α, β noise σ. Default 1.0, range (0, 90].
     pub air_angle_sigma_deg: f32,
-    /// [Hz] first-order low-pass cut-off on airspeed, α, β; 0 holds the latest sample
+    /// \[Hz\] first-order low-pass cut-off on airspeed, α, β; 0 holds the latest sample
     /// unfiltered. Default 1, range [0, 1000].
     pub air_data_cutoff_hz: f32,
 }

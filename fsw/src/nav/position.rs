@@ -1,6 +1,6 @@
 //! Position/velocity Kalman filter of joint C: three decoupled per-axis Singer filters.
 //!
-//! **State** per NED axis i: x_i = [p_i, v_i, a_i] ([m], [m/s], [m/s²]).
+//! **State** per NED axis i: x_i = [p_i, v_i, a_i] (\[m\], [m/s], [m/s²]).
 //!
 //! **Process model** (Singer 1970): the acceleration is a first-order Gauss–Markov process
 //! ȧ = −a/τ + w, E[w(t)w(s)] = q_c·δ(t−s), q_c = 2σ_a²/τ, so the stationary RMS
@@ -38,7 +38,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 
-/// [s] Longest single prediction step of the quadrature.
+/// \[s\] Longest single prediction step of the quadrature.
 const MAX_SUBSTEP_S: f64 = 0.5;
 /// Most sub-steps of one prediction (a longer gap predicts only this far).
 const MAX_SUBSTEPS: u32 = 2000;
@@ -79,13 +79,13 @@ fn singer_discrete(t_s: f64, tau_s: f64) -> (Matrix3<f64>, Matrix3<f64>) {
 /// Tuning of the position/velocity filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PosVelTuning {
-    /// [m] fix position σ.
+    /// \[m\] fix position σ.
     pub position_sigma_m: f32,
     /// [m/s] fix velocity σ.
     pub velocity_sigma_mps: f32,
     /// [m/s²] RMS acceleration per axis (N, E, D).
     pub accel_sigma_mps2: [f32; 3],
-    /// [s] acceleration correlation time.
+    /// \[s\] acceleration correlation time.
     pub accel_time_constant_s: f32,
 }
 
@@ -106,7 +106,7 @@ struct Discrete {
 /// offset stays within a few metres, where f32 resolves micrometres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisState {
-    /// [m] anchor of the position.
+    /// \[m\] anchor of the position.
     pub anchor_m: f32,
     /// [m, m/s, m/s²] state: position relative to `anchor_m`, velocity, acceleration.
     pub x: Vector3<f32>,
@@ -115,13 +115,13 @@ pub struct AxisState {
 }
 
 impl AxisState {
-    /// [m] position (anchor + offset, rounded to f32).
+    /// \[m\] position (anchor + offset, rounded to f32).
     #[must_use]
     pub fn position_m(&self) -> f32 {
         self.anchor_m + self.x.x
     }
 
-    /// [m] position in f64 (no rounding of the sum).
+    /// \[m\] position in f64 (no rounding of the sum).
     #[must_use]
     pub fn position_f64_m(&self) -> f64 {
         f64::from(self.anchor_m) + f64::from(self.x.x)
@@ -165,7 +165,7 @@ impl PosVelFilter {
         self.axes.as_ref()
     }
 
-    /// [µs] time of validity of the state.
+    /// \[µs\] time of validity of the state.
     #[must_use]
     pub fn time_us(&self) -> u64 {
         self.time_us
