@@ -6,6 +6,7 @@
 #   make test           every test of the workspace (the test command of the README)
 #   make test-campaigns the thesis' 500-run wind-estimation campaigns, asserted (≈ 1 h)
 #   make bench          the SIL benchmarks
+#   make doc            the API documentation of the workspace (target/doc), warnings refused
 #   make fsw-embedded   fsw cross-built for $(EMBEDDED_TARGETS) into target/embedded
 #   make fsw-size       size of fsw on those targets (sections and state struct)
 #   make fsw-firmware   the fsw as Cortex-M4F firmware for QEMU mps2-an386 (fsw/firmware),
@@ -26,7 +27,7 @@ EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
 FIRMWARE ?= target/firmware/thumbv7em-none-eabihf/release/fsw-firmware
 
 .DEFAULT_GOAL := build
-.PHONY: build run run-pil test test-campaigns bench fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
+.PHONY: build run run-pil test test-campaigns bench doc fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
 
 build:
 	$(CARGO) build --release --workspace
@@ -38,6 +39,10 @@ run:
 
 test:
 	$(CARGO) test --profile release-test --workspace
+
+# Units in doc comments are written \[m\] (a bare [m] is an intra-doc link to nothing).
+doc:
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps
 
 test-campaigns:
 	$(CARGO) test --release -p system-tests --test campaigns -- --ignored --nocapture
