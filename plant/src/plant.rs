@@ -71,28 +71,59 @@ fn same_bits(a: &[f64; EVAL_KEY_LEN], b: &[f64; EVAL_KEY_LEN]) -> bool {
 /// z_w = x_w × y_w (down for level flight), with γ_a and χ_a (thesis §2.2, 13.1).
 struct WindAxes {
     speed_mps: f64,
-    gamma_rad: f64,
-    chi_rad: f64,
+    /// cos γ_a, sin γ_a.
+    cos_gamma: f64,
+    sin_gamma: f64,
+    horizontal_mps: f64,
+    v: Vector3<f64>,
     x_w: Vector3<f64>,
     y_w: Vector3<f64>,
     z_w: Vector3<f64>,
 }
 
 impl WindAxes {
+    /// The axes of `v`, their angles' sines and cosines taken straight from its
+    /// components (the RK4 stages need no angle, only the attitude does).
     fn new(v: &Vector3<f64>) -> Self {
         let speed_mps = v.norm();
         let horizontal = v.x.hypot(v.y);
-        let chi_rad = if horizontal > 0.0 { v.y.atan2(v.x) } else { 0.0 };
-        let gamma_rad = if speed_mps > 0.0 { (-v.z).atan2(horizontal) } else { 0.0 };
-        let (sg, cg) = gamma_rad.sin_cos();
-        let (sc, cc) = chi_rad.sin_cos();
+        let (sc, cc) = if horizontal > 0.0 {
+            (v.y / horizontal, v.x / horizontal)
+        } else {
+            (0.0, 1.0)
+        };
+        let (sg, cg) = if speed_mps > 0.0 {
+            (-v.z / speed_mps, horizontal / speed_mps)
+        } else {
+            (0.0, 1.0)
+        };
         Self {
             speed_mps,
-            gamma_rad,
-            chi_rad,
+            cos_gamma: cg,
+            sin_gamma: sg,
+            horizontal_mps: horizontal,
+            v: *v,
             x_w: Vector3::new(cg * cc, cg * sc, -sg),
             y_w: Vector3::new(-sc, cc, 0.0),
             z_w: Vector3::new(sg * cc, sg * sc, cg),
+        }
+    }
+
+    /// \[rad\] γ_a, the flight-path angle (positive climbing); 0 at rest.
+    fn gamma_rad(&self) -> f64 {
+        if self.speed_mps > 0.0 {
+            (-self.v.z).atan2(self.horizontal_mps)
+        } else {
+            0.0
+        }
+    }
+
+    /// \[rad\] χ_a, the heading of the air-relative velocity; 0 when it is vertical.
+    fn chi_rad(&self) -> f64 {
+        if self.horizontal_mps > 0.0 {
+            self.v.y.atan2(self.v.x)
+        } else {
+            0.0
         }
     }
 }
@@ -141,7 +172,7 @@ fn with_point_mass_attitude(p: &PlantParams, phi: f64, mut x: State) -> State {
     let axes = WindAxes::new(&x.velocity_ned_mps);
     let (a, _) = point_mass_acceleration(p, phi, &x, &axes);
     let (gamma_dot, chi_dot) = if axes.speed_mps > 0.0 {
-        let c_gamma = axes.gamma_rad.cos();
+        let c_gamma = axes.cos_gamma;
         let chi_dot = if c_gamma.abs() > 1e-9 {
             a.dot(&axes.y_w) / (axes.speed_mps * c_gamma)
         } else {
@@ -152,8 +183,8 @@ fn with_point_mass_attitude(p: &PlantParams, phi: f64, mut x: State) -> State {
         (0.0, 0.0)
     };
     let (s_phi, c_phi) = phi.sin_cos();
-    let (s_th, c_th) = axes.gamma_rad.sin_cos();
-    let euler = Vector3::new(phi, axes.gamma_rad, axes.chi_rad);
+    let (s_th, c_th) = (axes.sin_gamma, axes.cos_gamma);
+    let euler = Vector3::new(phi, axes.gamma_rad(), axes.chi_rad());
     let omega = Vector3::new(
         -chi_dot * s_th,
         gamma_dot * c_phi + chi_dot * c_th * s_phi,
@@ -872,7 +903,7 @@ mod tests {
             let mut x = fly_point_mass(&p, 0.01, 0.0).state;
             x.velocity_ned_mps = v;
             let axes = WindAxes::new(&v);
-            assert!((axes.gamma_rad - gamma).abs() < 1e-12 && (axes.chi_rad - chi).abs() < 1e-12);
+            assert!((axes.gamma_rad() - gamma).abs() < 1e-12 && (axes.chi_rad() - chi).abs() < 1e-12);
             let (a, rho) = point_mass_acceleration(&p, 35f64.to_radians(), &x, &axes);
             let q_s = 0.5 * rho * speed * speed * p.geometry.canopy_area_m2;
             let (lift, drag) = (q_s * 0.5825, q_s * 0.2783);
@@ -900,9 +931,9 @@ mod tests {
             / (rho * p.geometry.canopy_area_m2 * 0.5825))
             .sqrt();
         assert!(
-            (axes.gamma_rad - gamma_ss).abs() < 0.5f64.to_radians(),
+            (axes.gamma_rad() - gamma_ss).abs() < 0.5f64.to_radians(),
             "γ {}",
-            axes.gamma_rad.to_degrees()
+            axes.gamma_rad().to_degrees()
         );
         assert!(
             (axes.speed_mps / speed_ss - 1.0).abs() < 0.01,
@@ -910,7 +941,7 @@ mod tests {
             axes.speed_mps
         );
         // Body = wind axes, α = β = 0, no turn.
-        assert_eq!(x.euler_canopy_rad, Vector3::new(0.0, axes.gamma_rad, axes.chi_rad));
+        assert_eq!(x.euler_canopy_rad, Vector3::new(0.0, axes.gamma_rad(), axes.chi_rad()));
         assert_eq!(x.euler_payload_rad, x.euler_canopy_rad);
         assert!(x.omega_canopy_body_radps.norm() < 1e-3);
         assert_eq!(plant.diagnostics().alpha_rad, 0.0);
@@ -961,13 +992,13 @@ mod tests {
         let axes = WindAxes::new(&x.velocity_ned_mps);
         let rho = mid.diagnostics().density_kg_m3;
         let lift = 0.5 * rho * axes.speed_mps.powi(2) * mid.model().params().geometry.canopy_area_m2 * 0.5825;
-        let chi_dot = lift * 50f64.to_radians().sin()
-            / (point_mass_kg(mid.model().params()) * axes.speed_mps * axes.gamma_rad.cos());
+        let chi_dot =
+            lift * 50f64.to_radians().sin() / (point_mass_kg(mid.model().params()) * axes.speed_mps * axes.cos_gamma);
         let psi_dot = crate::model::euler_rates(&x.euler_canopy_rad, &x.omega_canopy_body_radps).z;
         assert!((psi_dot / chi_dot - 1.0).abs() < 1e-9, "ψ̇ {psi_dot} vs χ̇ {chi_dot}");
         let straight_axes = WindAxes::new(&straight.state().velocity_ned_mps);
         assert!(axes.speed_mps > 1.1 * straight_axes.speed_mps);
-        assert!(axes.gamma_rad < straight_axes.gamma_rad - 5f64.to_radians());
+        assert!(axes.gamma_rad() < straight_axes.gamma_rad() - 5f64.to_radians());
         // Halving the step changes the turned trajectory by less than a millimetre.
         let half = fly_point_mass(&point_mass_params(&[(100.0, 50.0), (300.0, 0.0)]), 0.005, 400.0);
         let d = (half.state().position_ned_m - r.position_ned_m).norm();
