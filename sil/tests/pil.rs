@@ -144,7 +144,10 @@ fn the_firmware_flies_blast_of_wind_frame_for_frame_as_the_sil() {
     assert!(text.contains("recorded processor in the loop"), "{text}");
 }
 
-/// The pid of `parent`'s QEMU child, once it is running (within 20 s).
+/// The pid of `parent`'s QEMU child running the firmware, once it is running (within 20 s).
+/// sil first runs `qemu-system-arm --version` (recorded in the log's metadata), a child of
+/// the same name that exits at once: that one is skipped, since killing or waiting for it
+/// tests nothing (and the kill of a probe already gone made this test flaky).
 fn qemu_child_of(parent: u32) -> u32 {
     let deadline = Instant::now() + Duration::from_secs(20);
     while Instant::now() < deadline {
@@ -160,13 +163,19 @@ fn qemu_child_of(parent: u32) -> u32 {
                 continue;
             };
             let ppid: u32 = rest.split(' ').nth(1).and_then(|p| p.parse().ok()).unwrap_or(0);
-            if ppid == parent && comm.contains("qemu-system") {
+            if ppid == parent && comm.contains("qemu-system") && runs_firmware(pid) {
                 return pid;
             }
         }
         std::thread::sleep(Duration::from_millis(50));
     }
     panic!("no QEMU child of {parent} appeared within 20 s");
+}
+
+/// `pid`'s command line is that of the emulation (`-kernel FIRMWARE`), not the version probe.
+fn runs_firmware(pid: u32) -> bool {
+    std::fs::read(format!("/proc/{pid}/cmdline"))
+        .is_ok_and(|cmdline| cmdline.split(|&b| b == 0).any(|arg| arg == b"-kernel"))
 }
 
 /// `pid` has exited (no process, or a zombie) within 10 s.
