@@ -164,6 +164,9 @@ enum Command {
         /// No progress bar and no per-run lines.
         #[arg(long)]
         quiet: bool,
+        /// Lower the workers' scheduling priority by N nice levels, so that a `sil run` on the same machine keeps its pace (0: the caller's priority). Results do not depend on it.
+        #[arg(long, value_name = "N", default_value_t = sil::monte_carlo::DEFAULT_WORKER_NICE, value_parser = clap::value_parser!(u8).range(0..=19))]
+        nice: u8,
     },
     /// Merge the shard directories of one campaign into one, with the aggregate one machine would give.
     McMerge {
@@ -398,6 +401,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             force,
             log,
             quiet,
+            nice,
         } => {
             use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
             let sc = scenario::load(&name).map_err(|e| e.to_string())?;
@@ -426,6 +430,7 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     progress: !quiet,
                     force,
                     record_logs: log,
+                    worker_nice: nice,
                 },
             )?;
             finish_campaign(&report, quiet)

@@ -291,6 +291,7 @@ fn campaign_wind_error_curves() {
             progress: false,
             force: false,
             record_logs: false,
+            worker_nice: sil::monte_carlo::DEFAULT_WORKER_NICE,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));

@@ -90,6 +90,7 @@ pub fn campaign(
             progress,
             force: true,
             record_logs: false,
+            worker_nice: sil::monte_carlo::DEFAULT_WORKER_NICE,
         },
     )
     .unwrap_or_else(|e| panic!("{e}"));
