@@ -13,6 +13,7 @@ pub mod plot;
 pub mod review;
 pub mod run;
 pub mod scenario;
+pub mod sched;
 pub mod series;
 pub mod summary;
 pub mod timing;

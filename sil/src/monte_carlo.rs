@@ -341,49 +341,12 @@ fn worker_pool(jobs: usize, nice: u8) -> Result<rayon::ThreadPool, String> {
         .num_threads(jobs.max(1))
         .thread_name(|i| format!("mc-{i}"))
         .start_handler(move |i| {
-            if let Err(e) = lower_thread_priority(nice) {
+            if let Err(e) = crate::sched::lower_thread_priority(nice) {
                 tracing::warn!("worker mc-{i} keeps its priority (nice +{nice} refused: {e})");
             }
         })
         .build()
         .map_err(|e| format!("cannot start {jobs} worker threads: {e}"))
-}
-
-/// Lower the calling thread's scheduling priority by `increment` nice levels (at most to
-/// 19). On Linux the nice value is a thread's own (setpriority(2) on its thread id), so
-/// only this thread is affected; elsewhere this does nothing.
-///
-/// # Errors
-/// The OS refused the query or the change.
-pub fn lower_thread_priority(increment: u8) -> std::io::Result<()> {
-    #[cfg(target_os = "linux")]
-    {
-        if increment == 0 {
-            return Ok(());
-        }
-        // SAFETY: gettid has no preconditions.
-        let tid = unsafe { libc::gettid() };
-        let tid = libc::id_t::try_from(tid).map_err(|_| std::io::Error::other("negative thread id"))?;
-        // getpriority returns the nice value, which may be −1: errno tells an error apart.
-        // SAFETY: the errno location is the calling thread's own.
-        unsafe { *libc::__errno_location() = 0 };
-        // SAFETY: plain system calls on this thread's id.
-        let current = unsafe { libc::getpriority(libc::PRIO_PROCESS, tid) };
-        if current == -1 {
-            let e = std::io::Error::last_os_error();
-            if e.raw_os_error().unwrap_or(0) != 0 {
-                return Err(e);
-            }
-        }
-        let target = (current + i32::from(increment)).min(19);
-        // SAFETY: as above; raising the nice value needs no privilege.
-        if unsafe { libc::setpriority(libc::PRIO_PROCESS, tid, target) } != 0 {
-            return Err(std::io::Error::last_os_error());
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = increment;
-    Ok(())
 }
 
 /// What a campaign (or a merge) did: per run (index, seed, error), in index order.
@@ -1015,40 +978,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
 mod unit {
     use super::*;
 
-    /// This thread's nice value, from /proc (field 19 of its `stat`).
-    #[cfg(target_os = "linux")]
-    fn own_nice() -> i32 {
-        // SAFETY: gettid has no preconditions.
-        let tid = unsafe { libc::gettid() };
-        let stat = std::fs::read_to_string(format!("/proc/self/task/{tid}/stat")).unwrap();
-        let (_, rest) = stat.rsplit_once(") ").unwrap();
-        // Fields after the command: state(3) … nice(19).
-        rest.split(' ').nth(16).unwrap().parse().unwrap()
-    }
-
-    #[cfg(target_os = "linux")]
-    #[test]
-    fn lowering_the_priority_changes_this_thread_only_and_stops_at_19() {
-        let before = own_nice();
-        let (inside, after_max) = std::thread::spawn(|| {
-            let start = own_nice();
-            lower_thread_priority(3).unwrap();
-            let inside = own_nice() - start;
-            lower_thread_priority(19).unwrap();
-            (inside, own_nice())
-        })
-        .join()
-        .unwrap();
-        assert_eq!(inside, 3);
-        assert_eq!(after_max, 19);
-        assert_eq!(own_nice(), before, "the spawning thread keeps its priority");
-        lower_thread_priority(0).unwrap();
-        assert_eq!(own_nice(), before);
-    }
-
     #[cfg(target_os = "linux")]
     #[test]
     fn campaign_workers_run_at_the_requested_nice_and_the_caller_keeps_its_own() {
+        use crate::sched::proc_view::own_nice;
         let base = own_nice();
         for nice in [0, 4, DEFAULT_WORKER_NICE] {
             let pool = worker_pool(2, nice).unwrap();

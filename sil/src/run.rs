@@ -562,11 +562,17 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         let (from_fsw_tx, from_fsw_rx) = lockstep_channel();
         let fsw_handle = thread::Builder::new()
             .name("fsw".into())
-            .spawn(move || fsw_thread(fsw_side, to_fsw_rx, from_fsw_tx))
+            .spawn(move || {
+                lockstep_thread_start("fsw");
+                fsw_thread(fsw_side, to_fsw_rx, from_fsw_tx)
+            })
             .map_err(|_| RunError::Thread("fsw"))?;
         let plant_handle = thread::Builder::new()
             .name("plant".into())
-            .spawn(move || plant_thread(plant_side, to_fsw_tx, from_fsw_rx))
+            .spawn(move || {
+                lockstep_thread_start("plant");
+                plant_thread(plant_side, to_fsw_tx, from_fsw_rx)
+            })
             .map_err(|_| RunError::Thread("plant"))?;
         let plant_result = plant_handle.join().map_err(|_| RunError::Thread("plant"))?;
         let fsw_result = fsw_handle.join().map_err(|_| RunError::Thread("fsw"))?;
@@ -835,6 +841,13 @@ impl PlantSide {
             end,
             interrupted: self.interrupted,
         }
+    }
+}
+
+/// A lockstep thread asks for a short time slice ([`crate::sched::request_short_slice`]).
+fn lockstep_thread_start(name: &str) {
+    if let Err(e) = crate::sched::request_short_slice(crate::sched::LOCKSTEP_SLICE_NS) {
+        tracing::debug!("{name} thread keeps the default time slice: {e}");
     }
 }
 
