@@ -331,8 +331,9 @@ pub struct CampaignOptions {
 /// threaded `sil run` on the same machine hands the core between its plant and fsw
 /// threads twice per tick and, beside as many busy threads of equal priority as there are
 /// cores, waits for a scheduler slice at each handoff: on 2 cores, 300 s of
-/// `blast_of_wind` took 15–43 s beside two 2-job campaigns and 0.9–1.3 s with them at
-/// nice 10 (alone 0.37 s). A campaign alone on a machine is as fast at nice 10.
+/// `blast_of_wind` took 15–43 s beside two 2-job campaigns and 0.7–1.2 s with their
+/// workers at nice 10 (alone 0.37 s). Nice only weighs threads against each other, so a
+/// campaign alone on a machine loses nothing.
 pub const DEFAULT_WORKER_NICE: u8 = 10;
 
 /// The campaign's `jobs` worker threads (`mc-0` …), each at `nice` levels below the caller.
