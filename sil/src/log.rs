@@ -284,16 +284,33 @@ pub enum LogError {
 impl fmt::Display for LogError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            LogError::Io { path, action, source } if is_disk_full(source) => write!(
+                f,
+                "{}: {action} failed: disk full ({source})\n  = help: free space on that disk or write the log elsewhere; `sil inspect`, `sil summary` and `sil replay` read what was written before",
+                path.display()
+            ),
             LogError::Io { path, action, source } => write!(
                 f,
                 "{}: {action} failed: {source}\n  = help: check that the path is right, its directory exists and you may read/write it, and that the disk is not full",
                 path.display()
             ),
-            LogError::Write { path, action, source } => write!(
-                f,
-                "{}: writing the MCAP log failed while {action}: {source}\n  = help: check free disk space; the file may be incomplete (read_log recovers what was written)",
-                path.display()
-            ),
+            LogError::Write { path, action, source } => match source {
+                McapError::Io(e) if is_disk_full(e) => write!(
+                    f,
+                    "{}: writing the MCAP log failed while {action}: disk full ({e})\n  = help: free space on that disk or write the log elsewhere; `sil inspect`, `sil summary` and `sil replay` read what was written before the disk filled",
+                    path.display()
+                ),
+                McapError::Io(e) => write!(
+                    f,
+                    "{}: writing the MCAP log failed while {action}: {e}\n  = help: check that the disk is not full and the file is writable; `sil inspect`, `sil summary` and `sil replay` read what was written before the failure",
+                    path.display()
+                ),
+                other => write!(
+                    f,
+                    "{}: writing the MCAP log failed while {action}: {other}\n  = help: `sil inspect`, `sil summary` and `sil replay` read what was written before the failure",
+                    path.display()
+                ),
+            },
             LogError::Truth { path, source } => write!(
                 f,
                 "{}: the truth record could not be serialized to JSON: {source}\n  = help: the truth record type must serialize to a JSON object (string map keys)",
@@ -319,6 +336,26 @@ impl fmt::Display for LogError {
                 "{}: not a readable MCAP log: {reason}\n  = help: pass a .mcap file written by the SIL harness",
                 path.display()
             ),
+        }
+    }
+}
+
+/// The OS said the disk (or the quota) is full.
+fn is_disk_full(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::StorageFull || e.kind() == std::io::ErrorKind::QuotaExceeded
+}
+
+impl LogError {
+    /// The log could not be written because the disk is full.
+    #[must_use]
+    pub fn is_disk_full(&self) -> bool {
+        match self {
+            LogError::Io { source, .. }
+            | LogError::Write {
+                source: McapError::Io(source),
+                ..
+            } => is_disk_full(source),
+            _ => false,
         }
     }
 }
@@ -350,7 +387,36 @@ pub struct LogWriter {
     /// (channel, log time \[ns\], sequence, bytes).
     deferred: Vec<(u16, u64, u32, Vec<u8>)>,
     scratch: Vec<u8>,
+    /// \[ns\] log time of the first message of the open chunk (`None`: no chunk open).
+    chunk_start_ns: Option<u64>,
+    /// The log file (a second handle on it), synced to the disk by [`LogWriter::flush`].
+    sync_file: File,
+    /// When the file was last synced to the disk.
+    last_sync: std::time::Instant,
 }
+
+/// \[ns\] Flight time a chunk spans at most: the writer ends the open chunk (and hands it
+/// to the OS) before a message this much later than the chunk's first. What a crash
+/// (SIGKILL, a full disk) can take is the open chunk, so this sets the bound of
+/// [`CRASH_LOSS_BOUND_S`]. Chosen by flight time, not by size, so that the bound is the
+/// same for every scenario; and by log time, so that the file stays a function of the
+/// recorded messages alone. 5 s cost 4 % of a `blast_of_wind` log against 4 MiB chunks
+/// (2 s would cost 23 %: the bus blocks, which end with their chunk, compress worse
+/// when short).
+pub const CHUNK_SPAN_NS: u64 = 5_000_000_000;
+
+/// \[s\] The most flight time a `sil run` log can lose when the process dies without
+/// finishing it (SIGKILL, power cut after the OS wrote it, a full disk): one chunk span
+/// ([`CHUNK_SPAN_NS`], 5 s) plus what the lockstep has handed the recorder thread and it
+/// has not written yet (`sil::run`: batches of 0.5 s, four queued, one being written,
+/// one being filled: 3 s).
+/// The reader also recovers the complete records of the unfinished chunk, so usually less
+/// is lost. A power cut can take what the OS had not yet written to the disk as well:
+/// the writer syncs the file at most [`SYNC_INTERVAL`] apart.
+pub const CRASH_LOSS_BOUND_S: f64 = 8.0;
+
+/// Wall time between two syncs of the log to the disk (`File::sync_data`) at chunk ends.
+pub const SYNC_INTERVAL: std::time::Duration = std::time::Duration::from_secs(1);
 
 impl fmt::Debug for LogWriter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -386,14 +452,22 @@ impl LogWriter {
             .profile("")
             .library(format!("titan-sil {}", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
-            // Per-message indexes (16 bytes per message, uncompressed, outside the
-            // chunks) would be ~40 % of a descent's log; the chunk indexes in the summary
-            // are what the indexed reader and Foxglove seek by.
-            .emit_message_indexes(false)
+            // Message index records after each chunk (the MCAP default): the indexed
+            // readers of Foxglove and Lichtblick (`@mcap/core`'s McapIndexedReader)
+            // refuse a chunk with messages that has none. Few records are left outside
+            // the bus blocks, so they add little (see the README's log notes).
+            .emit_message_indexes(true)
+            // Chunks end by flight time ([`CHUNK_SPAN_NS`], `LogWriter::end_chunk_if_due`);
+            // this size is only a backstop.
             .chunk_size(Some(4 * 1024 * 1024))
             .compression_level(1)
             // Single-threaded zstd: the output must not depend on the machine.
             .compression_threads(0);
+        let sync_file = file.try_clone().map_err(|source| LogError::Io {
+            path: path.to_owned(),
+            action: "opening the log file for syncing",
+            source,
+        })?;
         let mut writer = options.create(BufWriter::new(file)).map_err(wr("writing the header"))?;
         writer
             .write_metadata(&Metadata {
@@ -424,6 +498,9 @@ impl LogWriter {
             blocks_written: 0,
             deferred: Vec::new(),
             scratch: Vec::new(),
+            chunk_start_ns: None,
+            sync_file,
+            last_sync: std::time::Instant::now(),
         };
         log.truth_channel = log.add_json_channel(TRUTH_TOPIC, TRUTH_SCHEMA_NAME, &crate::foxglove::truth_schema())?;
         log.end_channel = log.add_json_channel(END_TOPIC, END_SCHEMA_NAME, &crate::foxglove::end_schema())?;
@@ -447,6 +524,7 @@ impl LogWriter {
     }
 
     fn write_ns(&mut self, channel_id: u16, time_ns: u64, seq: u32, data: &[u8]) -> Result<(), LogError> {
+        self.end_chunk_if_due(time_ns)?;
         if self.bus_block.is_empty() {
             self.write_now(channel_id, time_ns, seq, data, "writing a message")
         } else {
@@ -479,6 +557,20 @@ impl LogWriter {
             })
     }
 
+    /// End the open chunk when a message at `time_ns` would make it span more than
+    /// [`CHUNK_SPAN_NS`] of flight; note the first time of a new one.
+    fn end_chunk_if_due(&mut self, time_ns: u64) -> Result<(), LogError> {
+        match self.chunk_start_ns {
+            Some(start) if time_ns.saturating_sub(start) >= CHUNK_SPAN_NS => {
+                self.flush()?;
+                self.chunk_start_ns = Some(time_ns);
+            }
+            Some(_) => {}
+            None => self.chunk_start_ns = Some(time_ns),
+        }
+        Ok(())
+    }
+
     /// Write the open block and the messages held back behind it.
     fn close_blocks(&mut self) -> Result<(), LogError> {
         if !self.bus_block.is_empty() {
@@ -500,6 +592,9 @@ impl LogWriter {
 
     /// Put a postcard body of `topic` (a recorded or a replayed message) into the block.
     fn push_body(&mut self, topic: Topic, body: &[u8], replay: bool) -> Result<(), LogError> {
+        if let Some(header) = crate::bus_block::body_header(body) {
+            self.end_chunk_if_due(header.time_us.saturating_mul(1000))?;
+        }
         self.bus_block.push(topic, replay, body).map_err(|e| LogError::Encode {
             path: self.path.clone(),
             topic: topic.name(),
@@ -629,15 +724,26 @@ impl LogWriter {
         self.write(self.truth_channel, time_us, seq, &json)
     }
 
-    /// End the current chunk and hand everything written so far to the OS: a crash after
-    /// this loses nothing before it (chunks otherwise close every ~768 KiB of messages).
+    /// End the current chunk and hand everything written so far to the OS: a crash of the
+    /// process after this loses nothing before it. The file is also synced to the disk
+    /// when the last sync is [`SYNC_INTERVAL`] ago (what a power cut would keep).
     pub fn flush(&mut self) -> Result<(), LogError> {
         self.close_blocks()?;
         self.writer.flush().map_err(|source| LogError::Write {
             path: self.path.clone(),
-            action: "flushing a chunk",
+            action: "ending a chunk",
             source,
-        })
+        })?;
+        self.chunk_start_ns = None;
+        if self.last_sync.elapsed() >= SYNC_INTERVAL {
+            self.sync_file.sync_data().map_err(|source| LogError::Io {
+                path: self.path.clone(),
+                action: "syncing the log to the disk",
+                source,
+            })?;
+            self.last_sync = std::time::Instant::now();
+        }
+        Ok(())
     }
 
     /// Write the run summary as the `summary` metadata record (call once, at the end).
@@ -966,20 +1072,31 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         if remaining == 0 {
             walker.damage(
                 pos,
-                "the file ends without a footer record (the run did not finish writing it)".to_owned(),
-            );
-            break;
-        }
-        if remaining < 9 {
-            walker.damage(
-                pos,
-                format!("the file ends {remaining} bytes into a record header (cut short)"),
+                "the file ends without a footer record: the writer stopped before it finished the log (killed, a full disk, a power cut)".to_owned(),
             );
             break;
         }
         let mut head = [0u8; 9];
-        file.read_exact(&mut head).map_err(io("reading the log file"))?;
+        let got = read_up_to(&mut file, &mut head).map_err(io("reading the log file"))?;
         let opcode = head[0];
+        // Opcodes of the MCAP spec (0x01 header … 0x0f data end) and private records
+        // (≥ 0x80); anything else is no record at all.
+        if !(op::HEADER..=op::DATA_END).contains(&opcode) && opcode < 0x80 {
+            walker.damage(
+                pos,
+                format!(
+                    "byte {pos} starts no MCAP record (opcode 0x{opcode:02x}): the file is damaged there, or bytes that are not MCAP were written into it"
+                ),
+            );
+            break;
+        }
+        if got < 9 {
+            walker.damage(
+                file_len,
+                format!("the file ends {remaining} bytes into a record header at byte {pos} (cut short)"),
+            );
+            break;
+        }
         let len = u64::from_le_bytes([head[1], head[2], head[3], head[4], head[5], head[6], head[7], head[8]]);
         let available = remaining - 9;
         let cut = len > available;
@@ -994,7 +1111,10 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         body.resize(len.min(available) as usize, 0);
         file.read_exact(&mut body).map_err(io("reading the log file"))?;
         if cut && opcode != op::CHUNK {
-            walker.damage(pos, format!("the file ends inside a record (opcode 0x{opcode:02x}, {len} bytes, {available} present): cut short"));
+            walker.damage(
+                file_len,
+                format!("the file ends inside the record at byte {pos} (opcode 0x{opcode:02x}, {len} bytes, {available} present): cut short"),
+            );
             break;
         }
         if opcode == op::DATA_END {
@@ -1247,14 +1367,24 @@ impl Walker {
         on_item: &mut impl FnMut(LogItem<'_>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let Some(chunk) = parse_chunk_header(body) else {
-            self.damage(offset, "a chunk whose header is damaged or cut short".to_owned());
+            let reason = if cut {
+                format!("the file ends inside the header of a chunk that starts at byte {offset} (cut short)")
+            } else {
+                format!("the chunk at byte {offset} has a damaged header")
+            };
+            self.damage(if cut { self.file_len } else { offset }, reason);
             return ControlFlow::Break(());
         };
-        if chunk.uncompressed_size > RECORD_LENGTH_LIMIT as u64 {
+        // The writer streams a chunk into the file behind a header of placeholders
+        // (lengths and CRC all ones) and fills it in when the chunk ends: such a header
+        // is a chunk the writer never ended (it was killed, the disk filled, the power
+        // went). Its compressed data is there up to where the writer stopped.
+        let unfinished = cut && chunk.is_unfinished();
+        if !unfinished && chunk.uncompressed_size > RECORD_LENGTH_LIMIT as u64 {
             self.damage(
                 offset,
                 format!(
-                    "a chunk claims {} uncompressed bytes (damaged header)",
+                    "the chunk at byte {offset} claims {} uncompressed bytes (damaged header)",
                     chunk.uncompressed_size
                 ),
             );
@@ -1262,13 +1392,18 @@ impl Walker {
         }
         let records = if cut {
             // Whatever the compressed prefix still gives; its CRC cannot be checked.
+            let limit = if unfinished {
+                RECORD_LENGTH_LIMIT
+            } else {
+                chunk.uncompressed_size as usize
+            };
             match chunk.compression {
                 "zstd" => {
                     let mut out = Vec::new();
                     if let Ok(mut d) = zstd::stream::read::Decoder::new(chunk.data) {
                         let mut buf = [0u8; 64 * 1024];
                         while let Ok(n) = d.read(&mut buf) {
-                            if n == 0 || out.len() + n > chunk.uncompressed_size as usize {
+                            if n == 0 || out.len() + n > limit {
                                 break;
                             }
                             out.extend_from_slice(&buf[..n]);
@@ -1276,7 +1411,7 @@ impl Walker {
                     }
                     out
                 }
-                "" => chunk.data.to_vec(),
+                "" => chunk.data[..chunk.data.len().min(limit)].to_vec(),
                 _ => Vec::new(),
             }
         } else {
@@ -1332,10 +1467,16 @@ impl Walker {
             pos = end;
         }
         if cut {
-            self.damage(
-                offset,
-                format!("the file ends inside a chunk (the run did not finish writing it); the {recovered} records of it that are complete were read"),
-            );
+            let reason = if unfinished {
+                format!(
+                    "unfinished chunk (the writer stopped) at byte {offset}: {recovered} complete records of it were read"
+                )
+            } else {
+                format!(
+                    "the file ends inside the chunk that starts at byte {offset} (cut short); {recovered} complete records of it were read"
+                )
+            };
+            self.damage(self.file_len, reason);
             return ControlFlow::Break(());
         }
         if pos != records.len() {
@@ -1352,7 +1493,16 @@ struct ChunkHeader<'a> {
     uncompressed_size: u64,
     uncompressed_crc: u32,
     compression: &'a str,
+    compressed_size: u64,
     data: &'a [u8],
+}
+
+impl ChunkHeader<'_> {
+    /// The placeholder header the mcap writer puts before a chunk's data while it writes
+    /// it (sizes and CRC all ones), to be replaced when the chunk ends.
+    fn is_unfinished(&self) -> bool {
+        self.uncompressed_size == u64::MAX && self.compressed_size == u64::MAX && self.uncompressed_crc == u32::MAX
+    }
 }
 
 fn parse_chunk_header(body: &[u8]) -> Option<ChunkHeader<'_>> {
@@ -1363,7 +1513,8 @@ fn parse_chunk_header(body: &[u8]) -> Option<ChunkHeader<'_>> {
     let name_len = u32_at(28)? as usize;
     let name_end = 32usize.checked_add(name_len)?;
     let compression = std::str::from_utf8(body.get(32..name_end)?).ok()?;
-    let size = usize::try_from(u64_at(name_end)?).ok()?;
+    let compressed_size = u64_at(name_end)?;
+    let size = usize::try_from(compressed_size).unwrap_or(usize::MAX);
     let start = name_end + 8;
     let data = body.get(start..)?;
     let data = &data[..size.min(data.len())];
@@ -1371,6 +1522,7 @@ fn parse_chunk_header(body: &[u8]) -> Option<ChunkHeader<'_>> {
         uncompressed_size,
         uncompressed_crc,
         compression,
+        compressed_size,
         data,
     })
 }

@@ -90,6 +90,23 @@ pub enum RunError {
     FswConfig(fsw::ConfigError),
     /// Writing the log failed.
     Log(LogError),
+    /// Recording the flight failed at a flight time (the log holds the flight up to
+    /// about then, see `log::CRASH_LOSS_BOUND_S`).
+    LogAt {
+        /// \[s\] flight time of the message that could not be written.
+        time_s: f64,
+        /// Why.
+        source: LogError,
+    },
+    /// An environment variable of the harness has a value it cannot use.
+    BadEnv {
+        /// The variable.
+        name: &'static str,
+        /// Its value.
+        value: String,
+        /// What it takes.
+        expected: &'static str,
+    },
     /// A frame could not be encoded (a bug: every message fits `MAX_FRAME_LEN`).
     Encode(wire::EncodeError),
     /// A frame from the fsw could not be decoded.
@@ -122,6 +139,11 @@ impl core::fmt::Display for RunError {
             RunError::Plant(e) => write!(f, "plant: {e}"),
             RunError::FswConfig(e) => write!(f, "fsw configuration ([fsw] table): {e}"),
             RunError::Log(e) => write!(f, "{e}"),
+            RunError::LogAt { time_s, source } => write!(f, "recording the flight failed at t = {time_s:.2} s: {source}"),
+            RunError::BadEnv { name, value, expected } => write!(
+                f,
+                "{name}={value}: not a value it takes ({expected})\n  = help: unset {name} or give it such a value"
+            ),
             RunError::Encode(e) => write!(f, "encoding a frame: {e}"),
             RunError::BadFrame { time_s, error } => write!(f, "bad frame from the fsw at t = {time_s:.3} s: {error}"),
             RunError::MissingCommand { time_s } => write!(f, "the fsw sent no actuator command at t = {time_s:.3} s"),
@@ -174,6 +196,11 @@ struct PlantEnd {
 
 /// Ticks per batch handed from the plant thread to the recorder thread.
 const RECORD_BATCH_TICKS: u64 = 50;
+/// Batches queued for the recorder thread at most: the plant waits rather than run far
+/// ahead of the log, so that a crash loses at most `log::CRASH_LOSS_BOUND_S` of flight
+/// (queue, the batch being written and the one being filled: 6 × 0.5 s at 100 Hz, plus
+/// the open chunk of `log::CHUNK_SPAN_NS`).
+const RECORD_QUEUE_BATCHES: usize = 4;
 
 /// One recorded item.
 enum Item {
@@ -242,24 +269,39 @@ impl Recorder {
     }
 }
 
-/// The recorder thread: writes every batch, in order, and hands the writer back.
-fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWriter, LogError> {
+/// The recorder thread: writes every batch, in order, and hands the writer back; on a
+/// failure, the error and the flight time of the item it failed on.
+fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWriter, RunError> {
     let mut truth_seq = 0u32;
-    let mut json = JsonChannels::register(&mut writer)?;
+    let at = |time_us: u64| {
+        move |source| RunError::LogAt {
+            time_s: time_us as f64 * 1e-6,
+            source,
+        }
+    };
+    let mut json = JsonChannels::register(&mut writer).map_err(at(0))?;
     for batch in rx.iter() {
         for item in &batch.items {
-            match item {
+            let time_us;
+            let written = match item {
                 Item::Bus(msg) => {
-                    writer.write_bus(msg)?;
-                    json.bus(&mut writer, msg)?;
+                    time_us = msg.header().time_us;
+                    writer.write_bus(msg).and_then(|()| json.bus(&mut writer, msg))
                 }
-                Item::Truth(time_us, truth) => {
-                    writer.write_truth(*time_us, truth_seq, truth.as_ref())?;
-                    json.truth(&mut writer, *time_us, truth.as_ref())?;
+                Item::Truth(t_us, truth) => {
+                    time_us = *t_us;
+                    let w = writer
+                        .write_truth(*t_us, truth_seq, truth.as_ref())
+                        .and_then(|()| json.truth(&mut writer, *t_us, truth.as_ref()));
                     truth_seq = truth_seq.wrapping_add(1);
+                    w
                 }
-                Item::End(time_us, end) => writer.write_end(*time_us, end.as_ref())?,
-            }
+                Item::End(t_us, end) => {
+                    time_us = *t_us;
+                    writer.write_end(*t_us, end.as_ref())
+                }
+            };
+            written.map_err(at(time_us))?;
         }
     }
     Ok(writer)
@@ -497,6 +539,7 @@ fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::Encod
 pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput, RunError> {
     let wall = Instant::now();
     let sc = &scenario.scenario;
+    let sigkill_at = sigkill_at_tick()?;
     let schedule = TickSchedule::for_fsw(&sc.fsw);
     let plant = Plant::new(&sc.plant, &sc.initial, options.seed, schedule.plant_dt_s())?;
     let mut sensors = Sensors::new(&sc.plant.sensors, options.seed);
@@ -536,7 +579,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         None => None,
     };
     let bar = progress_bar(options.progress, sc.stop.max_time_s, &sc.meta.name);
-    let (record_tx, record_rx) = bounded::<Batch>(64);
+    let (record_tx, record_rx) = bounded::<Batch>(RECORD_QUEUE_BATCHES);
     let recorder_handle = match writer.take() {
         Some(w) => Some(
             thread::Builder::new()
@@ -554,6 +597,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
 
     let mut plant_side = PlantSide::new(plant, sensors, schedule, max_ticks, stop_at_touchdown, recorder);
     plant_side.stop = options.stop.clone();
+    plant_side.sigkill_at_tick = sigkill_at;
     let fsw_side = endpoint;
     let (plant_result, fsw_result) = if options.single_thread {
         run_inline(plant_side, fsw_side)
@@ -678,6 +722,31 @@ struct PlantSide {
     /// Stop request (Ctrl-C), checked once per tick.
     stop: Option<Arc<AtomicBool>>,
     interrupted: bool,
+    /// Fault injection of the crash tests ([`SIGKILL_AT_TICK_ENV`]): the tick at which the
+    /// process kills itself.
+    sigkill_at_tick: Option<u64>,
+}
+
+/// Fault injection for the crash tests: when this environment variable holds a tick
+/// number k, `sil run` sends itself SIGKILL once the plant has flown k ticks (t = k /
+/// `FSW_RATE_HZ`), so that a test knows the instant of the kill exactly. Unset in
+/// normal use; a value that is not a tick number is an error.
+pub const SIGKILL_AT_TICK_ENV: &str = "SIL_TEST_SIGKILL_AT_TICK";
+
+fn sigkill_at_tick() -> Result<Option<u64>, RunError> {
+    match std::env::var(SIGKILL_AT_TICK_ENV) {
+        Err(std::env::VarError::NotPresent) => Ok(None),
+        Ok(v) => v.trim().parse().map(Some).map_err(|_| RunError::BadEnv {
+            name: SIGKILL_AT_TICK_ENV,
+            value: v,
+            expected: "a tick number",
+        }),
+        Err(std::env::VarError::NotUnicode(v)) => Err(RunError::BadEnv {
+            name: SIGKILL_AT_TICK_ENV,
+            value: v.to_string_lossy().into_owned(),
+            expected: "a tick number",
+        }),
+    }
 }
 
 impl PlantSide {
@@ -706,6 +775,7 @@ impl PlantSide {
             truth,
             stop: None,
             interrupted: false,
+            sigkill_at_tick: None,
         }
     }
 
@@ -810,6 +880,13 @@ impl PlantSide {
         }
         self.sub = 0;
         self.tick += 1;
+        if self.sigkill_at_tick == Some(self.tick) {
+            // SAFETY: kill(2) with our own pid and a valid signal number has no memory
+            // effects; SIGKILL ends the process here.
+            unsafe {
+                libc::kill(libc::getpid(), libc::SIGKILL);
+            }
+        }
         if self.tick.is_multiple_of(RECORD_BATCH_TICKS) && self.recorder.flush().is_err() {
             // The recorder stopped on an error: stop flying; the error comes from its join.
             return Ok(true);
