@@ -1059,6 +1059,7 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         arena: Vec::new(),
         decoded: Vec::new(),
         decoded_points: Vec::new(),
+        next_block_seq: 0,
     };
     let mut pos: u64 = 8;
     let mut body = Vec::new();
@@ -1079,9 +1080,10 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
         let mut head = [0u8; 9];
         let got = read_up_to(&mut file, &mut head).map_err(io("reading the log file"))?;
         let opcode = head[0];
-        // Opcodes of the MCAP spec (0x01 header … 0x0f data end) and private records
-        // (≥ 0x80); anything else is no record at all.
-        if !(op::HEADER..=op::DATA_END).contains(&opcode) && opcode < 0x80 {
+        // Opcodes of the MCAP spec (0x01 header … 0x0f data end); private records (≥
+        // 0x80) are valid MCAP but no SIL writer writes them, and skipping one would step
+        // over whatever record damage turned into it.
+        if !(op::HEADER..=op::DATA_END).contains(&opcode) {
             walker.damage(
                 pos,
                 format!(
@@ -1134,14 +1136,28 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
             data_section_crc.update(&body);
         }
         let flow = if opcode == op::CHUNK {
-            walker.chunk(pos, &body, cut, &mut on_item)
+            walker.chunk(pos, len, &body, cut, &mut on_item)
         } else if opcode == op::FOOTER {
             let mut tail = [0u8; 8];
             let n = read_up_to(&mut file, &mut tail).map_err(io("reading the log file"))?;
-            if n < 8 || tail != *mcap::MAGIC {
+            let magic_end = pos + 9 + len + 8;
+            if n < 8 && mcap::MAGIC.starts_with(&tail[..n]) {
+                walker.damage(
+                    file_len,
+                    "the file ends inside the closing MCAP magic (cut short)".to_owned(),
+                );
+            } else if tail != *mcap::MAGIC {
                 walker.damage(
                     pos + 9 + len,
-                    "the file ends inside the closing MCAP magic (cut short)".to_owned(),
+                    format!("the footer record at byte {pos} is not followed by the closing MCAP magic (damaged)"),
+                );
+            } else if magic_end != file_len {
+                walker.damage(
+                    magic_end,
+                    format!(
+                        "{} bytes follow the closing MCAP magic at byte {magic_end}: the footer is a stray copy, or something was appended to the log",
+                        file_len - magic_end
+                    ),
                 );
             }
             break;
@@ -1216,6 +1232,8 @@ struct Walker {
     arena: Vec<u8>,
     decoded: Vec<BlockRecord>,
     decoded_points: Vec<u32>,
+    /// The `sequence` the next bus block must have.
+    next_block_seq: u32,
 }
 
 impl Walker {
@@ -1266,7 +1284,7 @@ impl Walker {
                     return ControlFlow::Break(());
                 };
                 if channel.block {
-                    return self.block(&data, header.log_time, offset, on_item);
+                    return self.block(&data, header.log_time, header.sequence, offset, on_item);
                 }
                 self.end.messages += 1;
                 self.last_time_ns = Some(header.log_time);
@@ -1298,9 +1316,25 @@ impl Walker {
         &mut self,
         data: &[u8],
         log_time_ns: u64,
+        sequence: u32,
         offset: u64,
         on_item: &mut impl FnMut(LogItem<'_>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        // The writer numbers the blocks 0, 1, 2, …: a gap or a repeat is a chunk lost to
+        // damage (read as some other record) or one copied in, whose neighbours must not
+        // be joined up as if nothing were missing.
+        if sequence != self.next_block_seq {
+            self.damage(
+                offset,
+                format!(
+                    "bus block {sequence} at t = {:.3} s follows block {} of the chunk before: a chunk is missing or repeated (a damaged record)",
+                    log_time_ns as f64 * 1e-9,
+                    i64::from(self.next_block_seq) - 1
+                ),
+            );
+            return ControlFlow::Break(());
+        }
+        self.next_block_seq = sequence.wrapping_add(1);
         self.points.clear();
         if self.release(on_item).is_break() {
             return ControlFlow::Break(());
@@ -1362,6 +1396,7 @@ impl Walker {
     fn chunk(
         &mut self,
         offset: u64,
+        declared_len: u64,
         body: &[u8],
         cut: bool,
         on_item: &mut impl FnMut(LogItem<'_>) -> ControlFlow<()>,
@@ -1379,7 +1414,22 @@ impl Walker {
         // (lengths and CRC all ones) and fills it in when the chunk ends: such a header
         // is a chunk the writer never ended (it was killed, the disk filled, the power
         // went). Its compressed data is there up to where the writer stopped.
-        let unfinished = cut && chunk.is_unfinished();
+        let unfinished = cut && declared_len == u64::MAX && chunk.is_unfinished();
+        // A finished chunk's record length is its header's fields plus its compressed
+        // size. A length that disagrees is damaged, and must not be taken for a file cut
+        // inside the chunk (whose records are read without their CRC).
+        if !unfinished && Some(declared_len) != chunk.record_len() {
+            self.damage(
+                offset,
+                format!(
+                    "the chunk at byte {offset} has a damaged length field ({declared_len} bytes, its header says {})",
+                    chunk
+                        .record_len()
+                        .map_or_else(|| "more than a file holds".to_owned(), |l| l.to_string())
+                ),
+            );
+            return ControlFlow::Break(());
+        }
         if !unfinished && chunk.uncompressed_size > RECORD_LENGTH_LIMIT as u64 {
             self.damage(
                 offset,
@@ -1497,9 +1547,19 @@ struct ChunkHeader<'a> {
     data: &'a [u8],
 }
 
+/// \[bytes\] A chunk record's fields before its compression name: start and end time,
+/// uncompressed size, CRC and the name's length.
+const CHUNK_FIXED_FIELDS_LEN: u64 = 8 + 8 + 8 + 4 + 4;
+
 impl ChunkHeader<'_> {
     /// The placeholder header the mcap writer puts before a chunk's data while it writes
     /// it (sizes and CRC all ones), to be replaced when the chunk ends.
+    /// The record length these fields give: the fixed fields, the compression name, the
+    /// compressed size field and the data.
+    fn record_len(&self) -> Option<u64> {
+        (CHUNK_FIXED_FIELDS_LEN + self.compression.len() as u64 + 8).checked_add(self.compressed_size)
+    }
+
     fn is_unfinished(&self) -> bool {
         self.uncompressed_size == u64::MAX && self.compressed_size == u64::MAX && self.uncompressed_crc == u32::MAX
     }
