@@ -18,6 +18,17 @@
 #                       Ctrl-C, kill, firmware failure
 #   make pil-insn       instructions per fsw step of the firmware over a whole PIL descent of
 #                       $(SCENARIO), counted by a QEMU plugin (tools/qemu-insn-per-tick.c; gcc)
+#   make mcap-readers   install the MCAP readers of tools/mcap-readers: `npm ci` (@mcap/core,
+#                       the reader of Foxglove and Lichtblick) and a Python venv .venv with
+#                       requirements.txt (`mcap`); needs node, npm, python3 and its venv module
+#   make log-readers-test  whether our logs play in the MCAP tools: a whole blast_of_wind and
+#                       one ended by SIGTERM after 3 s (exit 143, a finished log) into
+#                       $(OUT)/readers/, each read by `sil inspect --json` (mcap crate),
+#                       @mcap/core's indexed reader and Python's mcap: every channel's count
+#                       equal (tools/mcap-readers/check.sh); prints the full log's size
+#   make fuzz-log       the log reader fuzzed for $(FUZZ_SECONDS) s (sil/tests/fuzz_log.rs):
+#                       cuts, byte flips, garbage splices of a real log never panic and read
+#                       an exact prefix (make fuzz-log FUZZ_SECONDS=600 FUZZ_SEED=7)
 #   make clean          remove target/ (host and embedded builds) and out/
 
 CARGO ?= cargo
@@ -25,9 +36,13 @@ SCENARIO ?= blast_of_wind
 OUT ?= out
 EMBEDDED_TARGETS ?= thumbv7em-none-eabihf riscv32imac-unknown-none-elf
 FIRMWARE ?= target/firmware/thumbv7em-none-eabihf/release/fsw-firmware
+PYTHON ?= python3
+READERS := tools/mcap-readers
+FUZZ_SECONDS ?= 60
+FUZZ_SEED ?= 0
 
 .DEFAULT_GOAL := build
-.PHONY: build run run-pil test test-campaigns bench doc fsw-embedded fsw-size fsw-firmware pil-test pil-insn clean
+.PHONY: build run run-pil test test-campaigns bench doc fsw-embedded fsw-size fsw-firmware pil-test pil-insn mcap-readers log-readers-test fuzz-log clean
 
 build:
 	$(CARGO) build --release --workspace
@@ -95,6 +110,44 @@ pil-insn: fsw-firmware
 # Needs qemu-system-arm. The PIL tests are #[ignore]d in `make test` (no QEMU needed there).
 pil-test: fsw-firmware
 	SIL_PIL_FIRMWARE=$(CURDIR)/$(FIRMWARE) $(CARGO) test --profile release-test -p sil --test pil -- --include-ignored
+
+# node_modules and .venv are not committed (.gitignore); re-installed when the pins change.
+mcap-readers: $(READERS)/node_modules/.installed $(READERS)/.venv/.installed
+
+$(READERS)/node_modules/.installed: $(READERS)/package.json $(READERS)/package-lock.json
+	cd $(READERS) && npm ci --no-audit --no-fund
+	touch $@
+
+$(READERS)/.venv/.installed: $(READERS)/requirements.txt
+	$(PYTHON) -m venv $(READERS)/.venv
+	$(READERS)/.venv/bin/python -m pip install --disable-pip-version-check -q -r $(READERS)/requirements.txt
+	touch $@
+
+# Both logs are checked whatever the first check says; the target fails if either fails
+# (or the SIGTERM run does not exit with 143 = 128 + SIGTERM after finishing its log).
+log-readers-test: mcap-readers
+	$(CARGO) build --release -p sil --bin sil
+	mkdir -p $(OUT)/readers
+	rm -f $(OUT)/readers/blast_of_wind.mcap $(OUT)/readers/blast_of_wind_sigterm.mcap
+	@status=0; \
+	echo "== a whole blast_of_wind"; \
+	./target/release/sil run --scenario blast_of_wind --quiet --out $(OUT)/readers/blast_of_wind.mcap \
+		--summary $(OUT)/readers/blast_of_wind.json > /dev/null || status=1; \
+	bash $(READERS)/check.sh $(OUT)/readers/blast_of_wind.mcap || status=1; \
+	echo "== blast_of_wind ended by SIGTERM after 3 s"; \
+	rc=0; timeout --preserve-status -s TERM 3 ./target/release/sil run --scenario blast_of_wind --quiet \
+		--out $(OUT)/readers/blast_of_wind_sigterm.mcap > $(OUT)/readers/blast_of_wind_sigterm.json || rc=$$?; \
+	if [ $$rc -eq 143 ]; then echo "sil run: exit status 143 (SIGTERM), as expected"; \
+	else echo "FAIL: sil run ended by SIGTERM: exit status $$rc, expected 143"; status=1; fi; \
+	bash $(READERS)/check.sh $(OUT)/readers/blast_of_wind_sigterm.mcap || status=1; \
+	echo "full blast_of_wind log: $$(stat -c %s $(OUT)/readers/blast_of_wind.mcap) bytes ($(OUT)/readers/blast_of_wind.mcap)"; \
+	if [ $$status -ne 0 ]; then echo "log-readers-test: FAILED"; exit 1; fi; \
+	echo "log-readers-test: both logs read alike by the three MCAP readers"
+
+# #[ignore]d in `make test`; FUZZ_SEED picks the random stream (a failure prints its seed
+# and case to re-run).
+fuzz-log:
+	FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_SEED=$(FUZZ_SEED) $(CARGO) test --profile release-test -p sil --test fuzz_log -- --ignored --nocapture
 
 clean:
 	$(CARGO) clean

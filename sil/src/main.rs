@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use sil::outputs::check_outputs;
 use sil::run::{run, RunOptions};
 use sil::{scenario, validate};
 
@@ -77,6 +78,12 @@ enum Command {
     Inspect {
         /// The MCAP log.
         log: PathBuf,
+        /// Print a JSON object: the metadata, the per-topic counts, and `mcap_channels`,
+        /// the MCAP message records of each channel as stored (`/bus` counts blocks),
+        /// counted by the `mcap` crate and checked against the summary's statistics and
+        /// the chunks' message indexes (`mcap.errors`); `damage` is null for an intact log.
+        #[arg(long)]
+        json: bool,
     },
     /// Replay the flight software of a log against its recorded inputs and compare every
     /// fsw frame byte for byte; with --set/--config, a what-if with changed parameters.
@@ -155,7 +162,7 @@ enum Command {
         /// Output directory (default out/mc/SCENARIO, or out/mc/SCENARIO/shard-I-of-N).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Replace an output directory that holds another campaign.
+        /// Write into an output directory that holds another campaign, or other files than a campaign's (they stay; the campaign files are replaced).
         #[arg(long)]
         force: bool,
         /// Also record each run's MCAP log to DIR/runs/run_KKKKK.mcap (`--first-run K --runs 1 --log` re-flies one run for `sil plot`/`replay`).
@@ -176,7 +183,7 @@ enum Command {
         /// Output directory (default out/mc/SCENARIO).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Replace an output directory that holds another campaign.
+        /// Write into an output directory that holds another campaign, or other files than a campaign's (they stay; the campaign files are replaced).
         #[arg(long)]
         force: bool,
     },
@@ -196,6 +203,15 @@ macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
         let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `eprintln!` that does not panic when stderr is gone (a SIGHUP of a closed terminal
+/// leaves the messages of a graceful end nowhere to go; the files are still finished).
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
     }};
 }
 
@@ -225,50 +241,19 @@ fn main() -> ExitCode {
     }
 }
 
-/// `path` as the file system resolves it, for comparing paths that may not exist yet: the
-/// canonical parent directory joined with the file name (the path itself if the parent
-/// does not exist either).
-fn resolved(path: &Path) -> PathBuf {
-    if let Ok(p) = path.canonicalize() {
-        return p;
-    }
-    let parent = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    match (parent.canonicalize(), path.file_name()) {
-        (Ok(dir), Some(name)) => dir.join(name),
-        _ => path.to_path_buf(),
-    }
-}
-
-/// Check, before any work, the files a command will write: none is a directory, none is
-/// one of the command's inputs or another of its outputs, and each one's directory exists
-/// (it is created if missing). `outputs` and `inputs` pair a flag (`--out`) with its path.
-fn check_outputs(outputs: &[(&str, &Path)], inputs: &[(&str, &Path)]) -> Result<(), String> {
-    for (i, (flag, path)) in outputs.iter().enumerate() {
-        if path.is_dir() {
-            return Err(format!(
-                "{flag} {}: that is a directory; give a file name, e.g. {}",
-                path.display(),
-                path.join("flight.mcap").display()
-            ));
+/// Whether `sil`'s reader gets at least one message out of the log at `path` (a log
+/// whose run failed before its first tick holds only its header and metadata).
+fn log_holds_messages(path: &Path) -> bool {
+    let mut any = false;
+    let read = sil::log::stream_log(path, |item| {
+        if matches!(item, sil::log::LogItem::Message(_)) {
+            any = true;
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
         }
-        let me = resolved(path);
-        for (other_flag, other) in inputs.iter().chain(outputs.iter().take(i)) {
-            if resolved(other) == me {
-                return Err(format!(
-                    "{flag} {} is the same file as {other_flag}: writing it would destroy it; give another file name",
-                    path.display()
-                ));
-            }
-        }
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create the directory {} for {flag}: {e}", dir.display()))?;
-        }
-    }
-    Ok(())
+    });
+    read.is_ok() && any
 }
 
 fn execute(command: Command) -> Result<ExitCode, String> {
@@ -287,8 +272,17 @@ fn execute(command: Command) -> Result<ExitCode, String> {
         } => {
             let mut sc = scenario::load(&name).map_err(|e| e.to_string())?;
             if let Some(t) = max_time_s {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(format!("--max-time-s {t}: give a positive number of seconds"));
+                let cap = scenario::MAX_TIME_S_LIMIT;
+                if !(t.is_finite() && t > 0.0 && t <= cap) {
+                    // 1e300 as `1e300`, not as its 301 digits.
+                    let t = if t.is_finite() && t.abs() >= 1e7 {
+                        format!("{t:e}")
+                    } else {
+                        t.to_string()
+                    };
+                    return Err(format!(
+                        "--max-time-s {t}: out of range (0, {cap:e}] s\n  = help: give a positive number of seconds, at most {cap:e} (the cap of a scenario's `[stop] max_time_s`)"
+                    ));
                 }
                 sc.scenario.stop.max_time_s = t;
             }
@@ -304,16 +298,9 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 .collect();
             check_outputs(&outputs, &inputs)?;
             tracing::info!(scenario = %sc.scenario.meta.name, seed, pil, "run");
-            // Ctrl-C: end the flight after the current tick and finish the log; a second
-            // Ctrl-C exits at once.
-            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-            let flag = stop.clone();
-            ctrlc::set_handler(move || {
-                if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
-                    std::process::exit(130);
-                }
-            })
-            .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+            // SIGINT (Ctrl-C), SIGTERM, SIGHUP: end the flight after the current tick and
+            // finish the log; a second signal exits at once (sil::signals).
+            let signals = sil::signals::StopSignals::install()?;
             let result = run(
                 &sc,
                 &RunOptions {
@@ -327,19 +314,31 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                         qemu_args,
                         inject_panic_after_ticks: None,
                     }),
-                    stop: Some(stop),
+                    stop: Some(signals.flag()),
                 },
             );
             let result = match result {
                 Ok(r) => r,
                 Err(e) => {
-                    if let Some(path) = &out {
-                        if path.exists() {
-                            eprintln!(
+                    if let Some(path) = out.as_deref().filter(|p| p.exists()) {
+                        if log_holds_messages(path) {
+                            errln!(
                                 "the log {} holds the flight up to the failure (`sil inspect` shows why)",
                                 path.display()
                             );
+                        } else {
+                            errln!(
+                                "nothing of the flight was recorded: the log {} holds no message (the run failed before its first tick was written)",
+                                path.display()
+                            );
                         }
+                    }
+                    // A failure after a stop signal (e.g. QEMU got it too): the job was
+                    // stopped, so its status is the signal's.
+                    if let Some(sig) = signals.received() {
+                        errln!("error: {e}");
+                        errln!("({} before the failure)", sig.ended_by());
+                        return Ok(ExitCode::from(sig.exit_code()));
                     }
                     return Err(e.to_string());
                 }
@@ -351,17 +350,25 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     .map_err(|e| format!("cannot write the summary to {}: {e}", path.display()))?;
             }
             if let Some(report) = &result.pil_report {
-                eprintln!("{report}");
+                errln!("{report}");
             }
-            if let Some(path) = out {
-                eprintln!("log written to {}", path.display());
+            if let Some(path) = &out {
+                errln!("log written to {}", path.display());
             }
             if result.interrupted {
-                eprintln!(
-                    "interrupted at t = {:.2} s: the summary and the log cover the flight so far",
-                    result.final_truth.time_s
+                // Only a signal sets the stop flag; SIGINT if it were ever unknown.
+                let sig = signals.received().unwrap_or(sil::signals::StopSignal::Interrupt);
+                errln!(
+                    "{} at t = {:.2} s: {} the flight so far",
+                    sig.ended_by(),
+                    result.final_truth.time_s,
+                    if out.is_some() {
+                        "the summary and the log cover"
+                    } else {
+                        "the summary covers"
+                    }
                 );
-                return Ok(ExitCode::from(130));
+                return Ok(ExitCode::from(sig.exit_code()));
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -403,22 +410,28 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             quiet,
             nice,
         } => {
-            use sil::monte_carlo::{run_campaign, CampaignOptions, Shard};
+            use sil::monte_carlo::{run_campaign_with_stop, CampaignOptions, Shard};
             let sc = scenario::load(&name).map_err(|e| e.to_string())?;
             let shard = shard.unwrap_or(Shard::ALL);
-            let out = out.unwrap_or_else(|| {
-                let base = PathBuf::from("out/mc").join(&sc.scenario.meta.name);
-                if shard == Shard::ALL {
-                    base
-                } else {
-                    base.join(format!("shard-{}-of-{}", shard.index, shard.count))
+            let out = match out {
+                Some(o) => o,
+                None => {
+                    let base = default_campaign_dir(&sc.scenario.meta.name)?;
+                    if shard == Shard::ALL {
+                        base
+                    } else {
+                        base.join(format!("shard-{}-of-{}", shard.index, shard.count))
+                    }
                 }
-            });
+            };
             let jobs = jobs.map_or_else(
                 || std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get),
                 |j| j as usize,
             );
-            let report = run_campaign(
+            // SIGINT, SIGTERM, SIGHUP: no run starts after it, the runs in flight end after
+            // their tick unrecorded; the same command later flies what is missing.
+            let signals = sil::signals::StopSignals::install()?;
+            let (report, unflown) = run_campaign_with_stop(
                 &sc,
                 &CampaignOptions {
                     base_seed: seed,
@@ -432,8 +445,13 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     record_logs: log,
                     worker_nice: nice,
                 },
+                Some(signals.flag()),
             )?;
-            finish_campaign(&report, quiet)
+            if unflown.is_empty() {
+                return finish_campaign(&report, quiet);
+            }
+            let sig = signals.received().unwrap_or(sil::signals::StopSignal::Interrupt);
+            finish_interrupted_campaign(&report, &unflown, sig, quiet)
         }
         Command::McMerge { dirs, out, force } => {
             let out = match out {
@@ -441,7 +459,8 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 None => {
                     let first = dirs.first().ok_or("give at least one shard directory")?;
                     let c = sil::monte_carlo::read_campaign(first)?;
-                    PathBuf::from("out/mc").join(c.scenario)
+                    default_campaign_dir(&c.scenario)
+                        .map_err(|e| format!("{}: {e}", first.join("campaign.json").display()))?
                 }
             };
             let report = sil::monte_carlo::merge(&dirs, &out, force)?;
@@ -465,17 +484,33 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 }
                 check_outputs(&[("--out", out.as_path())], &inputs)?;
             }
-            let report = sil::review::replay(&log, &options).map_err(|e| e.to_string())?;
+            // SIGINT, SIGTERM, SIGHUP: end after the current step, finish the what-if log.
+            let signals = sil::signals::StopSignals::install()?;
+            let stop = signals.flag();
+            let report = sil::review::replay_with_stop(&log, &options, Some(&stop)).map_err(|e| e.to_string())?;
             if json {
                 outln!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
             } else {
                 print_replay(&report, options.is_what_if());
             }
             if let Some(d) = &report.damage {
-                eprintln!(
+                errln!(
                     "error: {}: the log is incomplete: {d}; the replay covers the frames before it",
                     log.display()
                 );
+            }
+            if let Some(t) = report.interrupted_at_s {
+                let sig = signals.received().unwrap_or(sil::signals::StopSignal::Interrupt);
+                errln!(
+                    "{} at t = {t:.2} s: {} the flight so far",
+                    sig.ended_by(),
+                    if report.out.is_some() {
+                        "the replay and the what-if log cover"
+                    } else {
+                        "the replay covers"
+                    }
+                );
+                return Ok(ExitCode::from(sig.exit_code()));
             }
             let ok = if options.is_what_if() {
                 report.damage.is_none()
@@ -542,9 +577,24 @@ fn execute(command: Command) -> Result<ExitCode, String> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Inspect { log } => {
-            let contents = sil::log::read_log(&log).map_err(|e| e.to_string())?;
-            for (name, map) in &contents.metadata {
+        Command::Inspect { log, json } => {
+            let counts = sil::inspect::topic_counts(&log).map_err(|e| e.to_string())?;
+            if json {
+                let mcap = sil::inspect::mcap_counts(&log).map_err(|e| e.to_string())?;
+                let report = sil::inspect::InspectReport::new(counts, mcap);
+                outln!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+                let mut ok = true;
+                for e in &report.mcap.errors {
+                    eprintln!("error: {}: mcap crate: {e}", log.display());
+                    ok = false;
+                }
+                if let Some(d) = &report.damage {
+                    eprintln!("error: {}: {}", log.display(), d.message);
+                    ok = false;
+                }
+                return Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE });
+            }
+            for (name, map) in &counts.metadata {
                 outln!("metadata {name}:");
                 for (k, v) in map {
                     let v = if v.contains('\n') {
@@ -555,22 +605,16 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     outln!("  {k} = {v}");
                 }
             }
-            let mut counts: std::collections::BTreeMap<&str, (u64, u64, u64)> = std::collections::BTreeMap::new();
-            for m in &contents.messages {
-                let e = counts.entry(m.topic.as_str()).or_insert((0, u64::MAX, 0));
-                e.0 += 1;
-                e.1 = e.1.min(m.log_time_ns);
-                e.2 = e.2.max(m.log_time_ns);
-            }
             outln!("channels:");
-            for (topic, (n, t0, t1)) in counts {
+            for (topic, c) in &counts.topics {
                 outln!(
-                    "  {topic:<18} {n:>8} messages  t = {:.2} … {:.2} s",
-                    t0 as f64 * 1e-9,
-                    t1 as f64 * 1e-9
+                    "  {topic:<18} {:>8} messages  t = {:.2} … {:.2} s",
+                    c.messages,
+                    c.first_time_ns as f64 * 1e-9,
+                    c.last_time_ns as f64 * 1e-9
                 );
             }
-            if let Some(d) = &contents.damage {
+            if let Some(d) = &counts.damage {
                 outln!("note: the log is truncated or damaged; the messages above are what precedes the damage");
                 eprintln!("error: {}: {d}", log.display());
                 return Ok(ExitCode::FAILURE);
@@ -602,6 +646,9 @@ fn print_replay(r: &sil::review::ReplayReport, what_if: bool) {
         outln!("changed: {c}");
     }
     match &r.first_divergence {
+        None if r.frames_compared > 0 && r.interrupted_at_s.is_some() => {
+            outln!("verdict: IDENTICAL SO FAR (every fsw frame compared before the stop signal, byte for byte)");
+        }
         None if r.frames_compared > 0 => outln!("verdict: IDENTICAL (every fsw frame byte for byte)"),
         None => outln!("verdict: NOTHING COMPARED (the log holds no fsw frame)"),
         Some(d) => {
@@ -659,6 +706,67 @@ fn print_plot(r: &sil::plot::PlotReport) {
         r.out_dir.display(),
         r.skipped.len()
     );
+}
+
+/// Print the runs a signal let a campaign fly, and those it did not fly; exit status
+/// 128 + the signal's number.
+fn finish_interrupted_campaign(
+    report: &sil::monte_carlo::CampaignReport,
+    unflown: &sil::monte_carlo::Unflown,
+    sig: sil::signals::StopSignal,
+    quiet: bool,
+) -> Result<ExitCode, String> {
+    if !quiet {
+        for (index, seed, error) in &report.runs {
+            match error {
+                None => outln!("run {index:05}  seed {seed:>20}  ok"),
+                Some(e) => outln!("run {index:05}  seed {seed:>20}  FAILED: {e}"),
+            }
+        }
+    }
+    let list = |runs: &[u64]| {
+        let shown: Vec<String> = runs.iter().take(20).map(|i| format!("{i:05}")).collect();
+        format!("{}{}", shown.join(", "), if runs.len() > 20 { ", …" } else { "" })
+    };
+    let mut parts = Vec::new();
+    if !unflown.interrupted.is_empty() {
+        parts.push(format!(
+            "{} cut short in flight ({})",
+            unflown.interrupted.len(),
+            list(&unflown.interrupted)
+        ));
+    }
+    if !unflown.not_started.is_empty() {
+        parts.push(format!(
+            "{} not started ({})",
+            unflown.not_started.len(),
+            list(&unflown.not_started)
+        ));
+    }
+    errln!(
+        "{}: {} run(s) flown and recorded in {}, {} not flown: {}; no aggregate was written ({} lists them)\n  = help: run the same command again: it keeps the runs recorded, flies the others and writes the aggregate",
+        sig.ended_by(),
+        report.runs.len(),
+        report.out.display(),
+        unflown.interrupted.len() + unflown.not_started.len(),
+        parts.join(", "),
+        sil::monte_carlo::interruption_path(&report.out).display()
+    );
+    Ok(ExitCode::from(sig.exit_code()))
+}
+
+/// The default directory of a campaign of scenario `name`, `out/mc/NAME`; refused unless
+/// the name is one safe path component (`scenario::load` admits no other, but a
+/// campaign.json may have been edited), so that it stays inside `out/mc`.
+fn default_campaign_dir(name: &str) -> Result<PathBuf, String> {
+    if scenario::is_safe_name(name) {
+        Ok(PathBuf::from("out/mc").join(name))
+    } else {
+        Err(format!(
+            "the scenario name {name:?} cannot name the default directory out/mc/NAME: it must be {}\n  = help: give --out DIR",
+            scenario::SAFE_NAME_RULE
+        ))
+    }
 }
 
 /// Print a campaign's runs (index, seed, outcome) and where it was written; exit status 1

@@ -15,7 +15,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -402,22 +403,11 @@ fn campaign_json(c: &Campaign) -> String {
 }
 
 /// Prepare `dir` for `campaign`: create it and `runs/`, refuse (without `force`) a
-/// directory that holds another campaign, and remove the run files of a previous one.
+/// directory that is not this campaign's ([`refuse_foreign_dir`]), and remove the run
+/// files of a previous one. Nothing is written when it refuses.
 fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), String> {
-    if dir.join("campaign.json").exists() && !force {
-        if let Ok(old) = read_campaign(dir) {
-            let mut diff = old.differences(campaign);
-            if old.shard != campaign.shard {
-                diff.push(format!("shard {} vs {}", old.shard, campaign.shard));
-            }
-            if !diff.is_empty() {
-                return Err(format!(
-                    "{} holds another campaign ({})\n  = help: choose another --out, or pass --force to replace it",
-                    dir.display(),
-                    diff.join(", ")
-                ));
-            }
-        }
+    if !force {
+        refuse_foreign_dir(dir, campaign)?;
     }
     let runs = dir.join("runs");
     std::fs::create_dir_all(&runs).map_err(|e| io_err("create the directory", &runs, &e))?;
@@ -439,6 +429,128 @@ fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), Strin
     write_file(&dir.join("scenario.toml"), &campaign.scenario_source)
 }
 
+/// Without `--force`, a campaign is written only into a directory that does not exist,
+/// is empty, or holds this campaign already (its `campaign.json` matches). A directory
+/// without `campaign.json` may hold only what a campaign leaves before writing it (a
+/// `runs/` of run files) and the default shard directories `shard-I-of-N` (so that
+/// `mc-merge` writes `out/mc/NAME` beside its shards): anything else is someone else's,
+/// and is refused, as is a file, an unreadable `campaign.json` or another campaign's.
+fn refuse_foreign_dir(dir: &Path, campaign: &Campaign) -> Result<(), String> {
+    const FORCE: &str = "choose another --out (a new or empty directory), or pass --force to write the campaign into this one (its run files, campaign.json, scenario.toml, aggregate.json and curves.csv are replaced; other files stay)";
+    let meta = match std::fs::metadata(dir) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io_err("examine the output directory", dir, &e)),
+    };
+    if !meta.is_dir() {
+        return Err(format!(
+            "--out {}: that is a file, not a directory\n  = help: choose another --out (a new or empty directory)",
+            dir.display()
+        ));
+    }
+    if dir.join("campaign.json").exists() {
+        let old = read_campaign(dir).map_err(|e| {
+            format!(
+                "{} holds a campaign.json that does not read ({})\n  = help: {FORCE}",
+                dir.display(),
+                e.lines().next().unwrap_or_default()
+            )
+        })?;
+        let mut diff = old.differences(campaign);
+        if old.shard != campaign.shard {
+            diff.push(format!("shard {} vs {}", old.shard, campaign.shard));
+        }
+        if !diff.is_empty() {
+            return Err(format!(
+                "{} holds another campaign ({})\n  = help: choose another --out, or pass --force to replace it",
+                dir.display(),
+                diff.join(", ")
+            ));
+        }
+        return Ok(());
+    }
+    let entries = std::fs::read_dir(dir).map_err(|e| io_err("read the directory", dir, &e))?;
+    let mut foreign: Vec<String> = entries
+        .flatten()
+        .filter(|e| !is_campaign_leftover(&e.path()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    if foreign.is_empty() {
+        return Ok(());
+    }
+    foreign.sort();
+    let shown: Vec<&str> = foreign.iter().take(5).map(String::as_str).collect();
+    Err(format!(
+        "{} is not a campaign directory: it holds no campaign.json but other files ({}{})\n  = help: {FORCE}",
+        dir.display(),
+        shown.join(", "),
+        if foreign.len() > 5 { ", …" } else { "" }
+    ))
+}
+
+/// An entry of a directory without `campaign.json` that a campaign may write beside:
+/// `runs/` holding only run files, or a default shard directory `shard-I-of-N`.
+fn is_campaign_leftover(path: &Path) -> bool {
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return false;
+    };
+    if !path.is_dir() {
+        return false;
+    }
+    if name == "runs" {
+        return std::fs::read_dir(path).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .all(|e| run_file_index(&e.file_name().to_string_lossy()).is_some())
+        });
+    }
+    let shard = name
+        .strip_prefix("shard-")
+        .and_then(|rest| rest.split_once("-of-"))
+        .and_then(|(i, n)| format!("{i}/{n}").parse::<Shard>().ok());
+    shard.is_some_and(|s| name == format!("shard-{}-of-{}", s.index, s.count))
+}
+
+/// A path as a shell word: as it is when it is plain, else in single quotes.
+fn shell_word(p: &Path) -> String {
+    let s = p.display().to_string();
+    let plain = !s.is_empty()
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,@%".contains(&b));
+    if plain {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// How to repair run `index` of `campaign` whose record in `dir` is damaged or another
+/// run's: re-fly it alone beside `dir` (the record and series come out byte for byte the
+/// same) and copy its files back, or delete the record and re-run.
+fn refly_help(dir: &Path, campaign: &Campaign, index: u64) -> String {
+    let record = record_path(dir, index);
+    let rerun = format!(
+        "or delete {} and re-run the campaign (or its shard, or the merge) with the same arguments",
+        record.display()
+    );
+    let scenario = dir.join("scenario.toml");
+    let beside = match dir.file_name() {
+        Some(name) => dir.with_file_name(format!("{}-run_{index:05}", name.to_string_lossy())),
+        None => PathBuf::from(format!("run_{index:05}")),
+    };
+    let scenario_arg = if scenario.is_file() {
+        shell_word(&scenario)
+    } else {
+        "SCENARIO".to_owned()
+    };
+    format!(
+        "re-fly run {index} alone and copy its files back: `sil monte-carlo --scenario {scenario_arg} --seed {} --first-run {index} --runs 1 --out {out} && cp {out}/runs/run_{index:05}.* {runs}/`, {rerun}",
+        campaign.base_seed,
+        out = shell_word(&beside),
+        runs = shell_word(&dir.join("runs")),
+    )
+}
+
 /// `run_KKKKK.json`, `run_KKKKK.series.csv` or `run_KKKKK.mcap` → (index, is the record).
 fn run_file_index(name: &str) -> Option<(u64, bool)> {
     let rest = name.strip_prefix("run_")?;
@@ -458,7 +570,9 @@ fn run_file_index(name: &str) -> Option<(u64, bool)> {
 /// (index, seed, error if the run failed).
 pub type RunOutcome = (u64, u64, Option<String>);
 
-/// Fly one run and write its files.
+/// Fly one run and write its files: its series, then its record, last, so that a record
+/// on disk means a run flown to its end. `None` when `stop` cut the flight short: nothing
+/// is kept of it (its partial log is removed), so that a re-run of the campaign flies it.
 fn fly_one(
     loaded: &LoadedScenario,
     resolved: &[dispersion::Resolved],
@@ -466,7 +580,8 @@ fn fly_one(
     index: u64,
     dir: &Path,
     record_log: bool,
-) -> Result<RunOutcome, String> {
+    stop: Option<&Arc<AtomicBool>>,
+) -> Result<Option<RunOutcome>, String> {
     let seed = run_seed(base_seed, index);
     let (dispersed, scenario) = dispersion::disperse(loaded, resolved, seed);
     let outcome = scenario.and_then(|sc| {
@@ -478,12 +593,24 @@ fn fly_one(
                 progress: false,
                 single_thread: true,
                 pil: None,
-                stop: None,
+                stop: stop.cloned(),
             },
         )
         .map_err(|e| format!("the run failed: {e}"))
     });
     let (summary, error, series) = match outcome {
+        Ok(out) if out.interrupted => {
+            if record_log {
+                let log = log_path(dir, index);
+                match std::fs::remove_file(&log) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(io_err("remove the log of the interrupted run", &log, &e))
+                    }
+                    _ => {}
+                }
+            }
+            return Ok(None);
+        }
         Ok(out) => {
             let mut v = serde_json::to_value(&out.summary).map_err(|e| e.to_string())?;
             if let serde_json::Value::Object(m) = &mut v {
@@ -506,12 +633,116 @@ fn fly_one(
     }
     let text = serde_json::to_string_pretty(&record).map_err(|e| e.to_string())? + "\n";
     write_file(&record_path(dir, index), &text)?;
-    Ok((index, seed, error))
+    Ok(Some((index, seed, error)))
+}
+
+/// The outcome of run `index` when `dir` already holds its record (a re-run of the same
+/// campaign after an interruption); `None` when it has none, or one that does not read
+/// back as this run's (it is then flown again and its files replaced).
+fn already_flown(dir: &Path, campaign: &Campaign, index: u64) -> Option<RunOutcome> {
+    let text = std::fs::read_to_string(record_path(dir, index)).ok()?;
+    let r: RunRecord = serde_json::from_str(&text).ok()?;
+    let seed = run_seed(campaign.base_seed, index);
+    let complete = r.index == index && r.seed == seed && (r.summary.is_none() || series_path(dir, index).is_file());
+    complete.then_some((index, seed, r.error))
+}
+
+/// `interrupted.json` of a campaign directory: written when a stop signal ended the
+/// campaign before all its runs were flown, removed when a run of the campaign starts.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Interruption {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The build that flew the runs recorded ([`crate::log::GIT_REVISION`]): only the same
+    /// build resumes the campaign (another one flies it again from the start).
+    pub git_revision: String,
+    /// Runs recorded.
+    pub runs_flown: u64,
+    /// Runs without a record, ascending.
+    pub not_flown: Vec<u64>,
+    /// Of those, the runs in flight when the signal came (cut short, nothing kept).
+    pub interrupted_in_flight: Vec<u64>,
+    /// What to do.
+    pub help: String,
+}
+
+/// Path of a campaign directory's [`Interruption`] note.
+#[must_use]
+pub fn interruption_path(dir: &Path) -> PathBuf {
+    dir.join("interrupted.json")
+}
+
+/// Whether a campaign in `dir` resumes an interrupted one: `dir` holds the
+/// [`Interruption`] note of this build and the `campaign.json` of the same campaign.
+fn resumable(dir: &Path, campaign: &Campaign) -> bool {
+    let Ok(text) = std::fs::read_to_string(interruption_path(dir)) else {
+        return false;
+    };
+    let Ok(note) = serde_json::from_str::<Interruption>(&text) else {
+        tracing::warn!(
+            "{}: not an interruption note; the campaign is flown from the start",
+            interruption_path(dir).display()
+        );
+        return false;
+    };
+    if note.git_revision != crate::log::GIT_REVISION {
+        tracing::warn!(
+            "{}: the interrupted campaign was flown by revision {}, this build is {}: it is flown again from the start",
+            dir.display(),
+            note.git_revision,
+            crate::log::GIT_REVISION
+        );
+        return false;
+    }
+    read_campaign(dir).is_ok_and(|old| old == *campaign)
+}
+
+/// The runs of a campaign that a stop signal kept from being flown: none of them has a
+/// record, so running the same command again flies them (and only them, as long as the
+/// directory keeps the records of the others).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Unflown {
+    /// Runs in flight when the signal came, cut short after their current tick (nothing of
+    /// them is kept).
+    pub interrupted: Vec<u64>,
+    /// Runs not started.
+    pub not_started: Vec<u64>,
+}
+
+impl Unflown {
+    /// No run was left unflown.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.interrupted.is_empty() && self.not_started.is_empty()
+    }
+
+    /// Every run left unflown, ascending.
+    #[must_use]
+    pub fn all(&self) -> Vec<u64> {
+        let mut v: Vec<u64> = self.interrupted.iter().chain(&self.not_started).copied().collect();
+        v.sort_unstable();
+        v
+    }
 }
 
 /// Run a campaign (this machine's shard of it) into `options.out`, then write its
 /// aggregate. Individual run failures are recorded, not fatal.
 pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Result<CampaignReport, String> {
+    run_campaign_with_stop(loaded, options, None).map(|(report, _)| report)
+}
+
+/// [`run_campaign`] that ends early once `stop` is set (by [`crate::signals`]): no run is
+/// started after it, the runs in flight end after their current tick and are not recorded,
+/// no aggregate is written, and `interrupted.json` ([`Interruption`]) lists the runs not
+/// flown; the report holds the runs flown, [`Unflown`] the others. The same campaign run
+/// again into that directory by the same build (without `force`) keeps the runs recorded
+/// and flies only the others. Uninterrupted, or resumed to its end, it leaves the files
+/// [`run_campaign`] writes, byte for byte.
+pub fn run_campaign_with_stop(
+    loaded: &LoadedScenario,
+    options: &CampaignOptions,
+    stop: Option<Arc<AtomicBool>>,
+) -> Result<(CampaignReport, Unflown), String> {
     if options.runs == 0 {
         return Err("--runs must be at least 1".to_owned());
     }
@@ -539,36 +770,94 @@ pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Resul
             options.first_run + options.runs
         ));
     }
-    prepare_dir(&options.out, &campaign, options.force)?;
-    let pool = worker_pool(options.jobs, options.worker_nice)?;
-    let bar = progress_bar(options.progress, indices.len() as u64, &campaign.scenario);
-    let failed = AtomicU64::new(0);
     let dir = options.out.as_path();
-    let results: Vec<Result<RunOutcome, String>> = pool.install(|| {
+    // After an interruption (its note in the directory, the same campaign, the same
+    // build) the runs recorded are kept and only the others flown; otherwise the
+    // directory is prepared afresh.
+    let resuming = !options.force && resumable(dir, &campaign);
+    if !resuming {
+        prepare_dir(dir, &campaign, options.force)?;
+    }
+    let note = interruption_path(dir);
+    match std::fs::remove_file(&note) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_err("remove", &note, &e)),
+        _ => {}
+    }
+    let done: BTreeMap<u64, RunOutcome> = if resuming {
         indices
+            .iter()
+            .filter_map(|&i| already_flown(dir, &campaign, i).map(|o| (i, o)))
+            .collect()
+    } else {
+        BTreeMap::new()
+    };
+    let to_fly: Vec<u64> = indices.iter().copied().filter(|i| !done.contains_key(i)).collect();
+    let pool = worker_pool(options.jobs, options.worker_nice)?;
+    let bar = progress_bar(options.progress, to_fly.len() as u64, &campaign.scenario);
+    let failed = AtomicU64::new(0);
+    let stopped = || stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst));
+    // (index, outcome): `None` for a run not flown (not started, or cut short).
+    let results: Vec<(u64, Result<Option<RunOutcome>, String>, bool)> = pool.install(|| {
+        to_fly
             .par_iter()
             .map(|&i| {
-                let r = fly_one(loaded, &resolved, options.base_seed, i, dir, options.record_logs);
+                if stopped() {
+                    return (i, Ok(None), false);
+                }
+                let r = fly_one(
+                    loaded,
+                    &resolved,
+                    options.base_seed,
+                    i,
+                    dir,
+                    options.record_logs,
+                    stop.as_ref(),
+                );
                 if let Some(b) = &bar {
-                    if matches!(&r, Ok((_, _, Some(_))) | Err(_)) {
+                    if matches!(&r, Ok(Some((_, _, Some(_)))) | Err(_)) {
                         failed.fetch_add(1, Ordering::Relaxed);
                         b.set_message(format!("{} failed", failed.load(Ordering::Relaxed)));
                     }
                     b.inc(1);
                 }
-                r
+                (i, r, true)
             })
             .collect()
     });
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let runs = results.into_iter().collect::<Result<Vec<_>, String>>()?;
-    write_aggregate(&options.out, &campaign)?;
-    Ok(CampaignReport {
-        runs,
-        out: options.out.clone(),
-    })
+    let mut runs: Vec<RunOutcome> = done.into_values().collect();
+    let mut unflown = Unflown::default();
+    for (i, r, started) in results {
+        match r? {
+            Some(outcome) => runs.push(outcome),
+            None if started => unflown.interrupted.push(i),
+            None => unflown.not_started.push(i),
+        }
+    }
+    runs.sort_by_key(|r| r.0);
+    if unflown.is_empty() {
+        write_aggregate(&options.out, &campaign)?;
+    } else {
+        let note = Interruption {
+            format: FORMAT.to_owned(),
+            git_revision: crate::log::GIT_REVISION.to_owned(),
+            runs_flown: runs.len() as u64,
+            not_flown: unflown.all(),
+            interrupted_in_flight: unflown.interrupted.clone(),
+            help: "a stop signal (SIGINT, SIGTERM or SIGHUP) ended the campaign: the runs of not_flown have no record; run the same command again to fly them (and only them) and write the aggregate".to_owned(),
+        };
+        let text = serde_json::to_string_pretty(&note).map_err(|e| e.to_string())? + "\n";
+        write_file(&interruption_path(dir), &text)?;
+    }
+    Ok((
+        CampaignReport {
+            runs,
+            out: options.out.clone(),
+        },
+        unflown,
+    ))
 }
 
 fn progress_bar(enabled: bool, len: u64, name: &str) -> Option<indicatif::ProgressBar> {
@@ -684,26 +973,35 @@ pub fn read_records(dir: &Path, campaign: &Campaign) -> Result<Vec<RunRecord>, S
                 path.display()
             )
         })?;
-        let r: RunRecord = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "{}:{}:{}: not a run record: {e}\n  = help: the file is damaged; re-run this run",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
-        if r.index != i || r.seed != run_seed(campaign.base_seed, i) {
-            return Err(format!(
-                "{}: holds run {} with seed {}, expected run {i} with seed {}\n  = help: the file belongs to another campaign; re-run this run",
-                path.display(),
-                r.index,
-                r.seed,
-                run_seed(campaign.base_seed, i)
-            ));
-        }
-        out.push(r);
+        out.push(parse_record(dir, campaign, i, &text)?);
     }
     Ok(out)
+}
+
+/// The record of run `i` of `campaign` from the text of `dir`'s `runs/run_KKKKK.json`:
+/// it must read and be run `i` with its derived seed; the error says how to re-fly it.
+fn parse_record(dir: &Path, campaign: &Campaign, i: u64, text: &str) -> Result<RunRecord, String> {
+    let path = record_path(dir, i);
+    let r: RunRecord = serde_json::from_str(text).map_err(|e| {
+        format!(
+            "{}:{}:{}: not a run record: {e}\n  = help: the file is damaged; {}",
+            path.display(),
+            e.line(),
+            e.column(),
+            refly_help(dir, campaign, i)
+        )
+    })?;
+    let seed = run_seed(campaign.base_seed, i);
+    if r.index != i || r.seed != seed {
+        return Err(format!(
+            "{}: holds run {} with seed {}, expected run {i} with seed {seed}\n  = help: the file belongs to another campaign or run; {}",
+            path.display(),
+            r.index,
+            r.seed,
+            refly_help(dir, campaign, i)
+        ));
+    }
+    Ok(r)
 }
 
 /// Compute `aggregate.json` and `curves.csv` of the campaign in `dir` from its run files
@@ -836,6 +1134,46 @@ fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(
     Ok((aggregate, curves))
 }
 
+/// Check that merging into `out` writes or removes none of the shards' files: `out` and
+/// `out/runs` are none of the shard directories (or their `runs/`), and no file that
+/// [`prepare_dir`] removes or the merge writes is a shard's file, by path (`..` and
+/// symbolic links resolved) or by device and inode (hard links).
+fn check_merge_outputs(dirs: &[PathBuf], out: &Path, indices: std::ops::Range<u64>) -> Result<(), String> {
+    let mut inputs = crate::outputs::Inputs::new();
+    for d in dirs {
+        inputs.add_dir("the shard's", d);
+        inputs.add_dir("the shard's", &d.join("runs"));
+    }
+    let runs = out.join("runs");
+    let mut written = vec![out.to_path_buf(), runs.clone()];
+    for f in ["campaign.json", "scenario.toml", "aggregate.json", "curves.csv"] {
+        written.push(out.join(f));
+    }
+    // The run files prepare_dir removes.
+    if let Ok(entries) = std::fs::read_dir(&runs) {
+        for e in entries.flatten() {
+            if run_file_index(&e.file_name().to_string_lossy()).is_some() {
+                written.push(e.path());
+            }
+        }
+    }
+    for i in indices {
+        written.push(record_path(out, i));
+        written.push(series_path(out, i));
+    }
+    for path in &written {
+        inputs.check("--out", path).map_err(|e| {
+            format!(
+                "--out {}: the merge writes {}, which {}",
+                out.display(),
+                path.display(),
+                e.reason()
+            )
+        })?;
+    }
+    Ok(())
+}
+
 /// Merge shard directories into `out`: check that they are the shards of one campaign,
 /// each present once, each with exactly its runs; copy the run files into `out/runs`;
 /// write `campaign.json` (shard 0/1) and the aggregate as one machine would.
@@ -856,16 +1194,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
             ));
         }
     }
-    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let out_canon = canon(out);
+    check_merge_outputs(dirs, out, first.indices())?;
     let mut by_shard: BTreeMap<u64, &PathBuf> = BTreeMap::new();
     for (d, c) in dirs.iter().zip(&campaigns) {
-        if canon(d) == out_canon {
-            return Err(format!(
-                "--out {} is one of the shard directories\n  = help: merge into a new directory",
-                out.display()
-            ));
-        }
         if let Some(other) = by_shard.insert(c.shard.index, d) {
             return Err(format!(
                 "shard {} is given twice: {} and {}\n  = help: give each shard's directory once",
@@ -949,8 +1280,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
         let d = by_shard[&(i % first.shard.count)];
         let src = record_path(d, i);
         let text = std::fs::read_to_string(&src).map_err(|e| io_err("read", &src, &e))?;
-        let r: RunRecord =
-            serde_json::from_str(&text).map_err(|e| format!("{}: not a run record: {e}", src.display()))?;
+        let r = parse_record(d, first, i, &text)?;
         let series = series_path(d, i);
         if series.exists() {
             read_series(&series)?;

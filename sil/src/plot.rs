@@ -33,6 +33,7 @@ use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyl
 use serde::Serialize;
 
 use crate::fold::EndRecord;
+use crate::outputs::Inputs;
 use crate::review::{load_flight, FlightData, ReviewError};
 use crate::scenario::{self, ScenarioOrigin};
 use crate::series::CHANNELS;
@@ -109,6 +110,9 @@ pub enum PlotError {
         /// The backend's message.
         message: String,
     },
+    /// A figure file (or the output directory) would overwrite an input: the log, or
+    /// the campaign's `curves.csv`/`aggregate.json` (by path or by device and inode).
+    Output(crate::outputs::OutputError),
     /// The campaign directory or its `curves.csv` is unusable.
     Campaign {
         /// The directory or file.
@@ -150,6 +154,7 @@ impl fmt::Display for PlotError {
             PlotError::Campaign { path, reason, help } => {
                 write!(f, "{}: {reason}\n  = help: {help}", path.display())
             }
+            PlotError::Output(e) => write!(f, "{e}"),
         }
     }
 }
@@ -158,6 +163,7 @@ impl std::error::Error for PlotError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             PlotError::Log(e) => Some(e),
+            PlotError::Output(e) => Some(e),
             PlotError::OutDir { source, .. } | PlotError::Write { source, .. } => Some(source),
             _ => None,
         }
@@ -1140,8 +1146,7 @@ fn render(spec: &FigureSpec, font: &LoadedFont, out_dir: &Path) -> Result<Vec<Pa
         root.present().map_err(|e| render_err("svg", e.to_string()))?;
     }
 
-    let png_path = out_dir.join(format!("{}.png", spec.name));
-    let svg_path = out_dir.join(format!("{}.svg", spec.name));
+    let [png_path, svg_path] = figure_files(spec.name, out_dir);
     for (path, bytes) in [(&png_path, png.as_slice()), (&svg_path, svg.as_bytes())] {
         std::fs::write(path, bytes).map_err(|source| PlotError::Write {
             path: path.clone(),
@@ -1169,12 +1174,28 @@ fn create_out_dir(out_dir: &Path) -> Result<(), PlotError> {
     })
 }
 
-/// Draw the planned figures; the report's figures and skips.
+/// The files of figure `name`: `out_dir/NAME.png` and `out_dir/NAME.svg`.
+fn figure_files(name: &str, out_dir: &Path) -> [PathBuf; 2] {
+    [out_dir.join(format!("{name}.png")), out_dir.join(format!("{name}.svg"))]
+}
+
+/// Draw the planned figures into `out_dir` (created if missing); the report's figures
+/// and skips. Before anything is created, every file to be written is checked against
+/// `inputs` (and the others): none may be an input, by path or by device and inode.
 fn draw_all(
     planned: Vec<Planned>,
     font: &LoadedFont,
     out_dir: &Path,
+    inputs: &Inputs,
 ) -> Result<(Vec<FigureRecord>, Vec<SkippedFigure>), PlotError> {
+    let mut guard = inputs.clone();
+    guard.check("--out", out_dir).map_err(PlotError::Output)?;
+    for spec in planned.iter().flatten() {
+        for path in figure_files(spec.name, out_dir) {
+            guard.claim("--out", &path).map_err(PlotError::Output)?;
+        }
+    }
+    create_out_dir(out_dir)?;
     let mut figures = Vec::new();
     let mut skipped = Vec::new();
     for p in planned {
@@ -1204,6 +1225,8 @@ fn draw_all(
 /// `supply_power`, `camera_pointing`, `wind`, `density`. A figure whose data the flight
 /// does not have is listed in [`PlotReport::skipped`] instead.
 pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
+    let mut inputs = Inputs::new();
+    inputs.add("the log", log);
     let font = ensure_font()?;
     let data = load_flight(log)?;
     if data.truth.is_empty() {
@@ -1212,7 +1235,6 @@ pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
             reason: "the log holds no truth sample".to_owned(),
         });
     }
-    create_out_dir(out_dir)?;
     let flight = Flight::new(log, &data);
     let (track, end) = flight.ground_track();
     let planned = vec![
@@ -1228,7 +1250,7 @@ pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
         flight.wind(),
         flight.density(),
     ];
-    let (figures, skipped) = draw_all(planned, font, out_dir)?;
+    let (figures, skipped) = draw_all(planned, font, out_dir, &inputs)?;
     Ok(PlotReport {
         source: log.to_owned(),
         out_dir: out_dir.to_owned(),
@@ -1940,6 +1962,10 @@ pub fn plot_campaign(dir: &Path, out_dir: &Path) -> Result<PlotReport, PlotError
             help: CAMPAIGN_HELP,
         });
     }
+    let mut inputs = Inputs::new();
+    inputs
+        .add("the campaign's", &curves_path)
+        .add("the campaign's", &dir.join("aggregate.json"));
     let curves = read_curves(&curves_path)?;
     let scenario = std::fs::read_to_string(dir.join("aggregate.json"))
         .ok()
@@ -1949,7 +1975,6 @@ pub fn plot_campaign(dir: &Path, out_dir: &Path) -> Result<PlotReport, PlotError
             dir.file_name()
                 .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
         });
-    create_out_dir(out_dir)?;
 
     let mut planned = vec![campaign_wind_error(&curves, &scenario)];
     for name in CHANNELS {
@@ -1958,7 +1983,7 @@ pub fn plot_campaign(dir: &Path, out_dir: &Path) -> Result<PlotReport, PlotError
         }
         planned.push(campaign_channel(&curves, &scenario, name));
     }
-    let (figures, skipped) = draw_all(planned, font, out_dir)?;
+    let (figures, skipped) = draw_all(planned, font, out_dir, &inputs)?;
     Ok(PlotReport {
         source: dir.to_owned(),
         out_dir: out_dir.to_owned(),

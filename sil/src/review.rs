@@ -13,6 +13,7 @@ use std::collections::{BTreeMap, VecDeque};
 use std::fmt;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use interfaces::wire::{self, MAX_FRAME_LEN};
 use interfaces::{BusMessage, Topic};
@@ -385,13 +386,21 @@ pub struct ReplayReport {
     pub damage: Option<String>,
     /// The what-if log written.
     pub out: Option<PathBuf>,
+    /// \[s\] a stop signal ended the replay after the step at this time (the report and
+    /// the what-if log cover the steps up to it); absent when the replay ran to its end.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted_at_s: Option<f64>,
 }
 
 impl ReplayReport {
-    /// Whether every frame compared was identical and the log was read to its end.
+    /// Whether every frame compared was identical and the log was read to its end (not
+    /// cut short by damage or a stop signal).
     #[must_use]
     pub fn identical(&self) -> bool {
-        self.first_divergence.is_none() && self.damage.is_none() && self.frames_compared > 0
+        self.first_divergence.is_none()
+            && self.damage.is_none()
+            && self.interrupted_at_s.is_none()
+            && self.frames_compared > 0
     }
 }
 
@@ -638,6 +647,8 @@ impl DiffTable {
 struct Replayer<'p> {
     path: &'p Path,
     options: &'p ReplayOptions,
+    /// Set by a stop signal: end after the current step.
+    stop: Option<&'p AtomicBool>,
     fsw: Option<FswSide>,
     run: Option<RecordedRun>,
     /// Frames the replayed fsw sent that no recorded frame has been compared with yet.
@@ -702,6 +713,20 @@ impl Replayer<'_> {
 
     fn message(&mut self, m: &MessageRef<'_>) -> Result<ControlFlow<()>, ReviewError> {
         need_meta(self.path, &self.run)?;
+        // A stop signal ends the replay between two steps: at the first plant → fsw frame
+        // of the next one, before anything of it is fed, compared or copied.
+        let next_step = m.bus_topic().is_some_and(|t| !t.from_fsw()) && m.log_time_ns != self.tick_time_ns;
+        if next_step && self.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            let last = if self.tick_time_ns == u64::MAX {
+                0
+            } else {
+                self.tick_time_ns
+            };
+            // The last step is complete: what the log lacks of it is a divergence.
+            self.unmatched_replayed()?;
+            self.report.interrupted_at_s = Some(last as f64 * 1e-9);
+            return Ok(ControlFlow::Break(()));
+        }
         if let Some(w) = self.writer.as_mut() {
             w.copy_message(m)?;
         }
@@ -830,9 +855,21 @@ impl Replayer<'_> {
 /// `options.sets`/`options.config` it is a what-if: the fsw runs with the changed
 /// parameters to the end of the log and the report lists every signal that differs.
 pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, ReviewError> {
+    replay_with_stop(path, options, None)
+}
+
+/// [`replay`] that ends after the current step once `stop` is set (by
+/// [`crate::signals`]): the what-if log is finished (readable, indexed) with the steps
+/// replayed so far, and [`ReplayReport::interrupted_at_s`] says where it stopped.
+pub fn replay_with_stop(
+    path: &Path,
+    options: &ReplayOptions,
+    stop: Option<&AtomicBool>,
+) -> Result<ReplayReport, ReviewError> {
     let mut r = Replayer {
         path,
         options,
+        stop,
         fsw: None,
         run: None,
         pending: VecDeque::new(),
@@ -848,6 +885,7 @@ pub fn replay(path: &Path, options: &ReplayOptions) -> Result<ReplayReport, Revi
             recorded_mode: String::new(),
             damage: None,
             out: options.out.clone(),
+            interrupted_at_s: None,
         },
         diffs: DiffTable::default(),
         writer: None,
@@ -893,12 +931,17 @@ pub struct ExportReport {
 
 /// One CSV file per channel in `dir` (`fsw_telemetry.csv`, `plant_truth.csv`, …): a
 /// `time_s` column, then one column per field (`position_ned_m[0]`, …); NaN as an empty
-/// cell.
+/// cell. No file written is the log itself (by path, `..` and symbolic links resolved,
+/// or by device and inode: a hard link) or another channel's file
+/// ([`crate::outputs::Inputs`]): such a file is refused before it is opened.
 pub fn export_csv(path: &Path, dir: &Path) -> Result<ExportReport, ReviewError> {
     let out_err = |p: &Path, e: &dyn fmt::Display| ReviewError::Output {
         path: p.to_owned(),
         message: e.to_string(),
     };
+    let mut guard = crate::outputs::Inputs::new();
+    guard.add("the log", path);
+    guard.check("--csv", dir).map_err(|e| out_err(dir, &e.reason()))?;
     std::fs::create_dir_all(dir).map_err(|e| out_err(dir, &format!("cannot create the directory: {e}")))?;
     let mut writers: BTreeMap<String, (PathBuf, csv::Writer<std::fs::File>, Vec<String>, u64)> = BTreeMap::new();
     let end = stream_fallible(path, |item| {
@@ -915,6 +958,7 @@ pub fn export_csv(path: &Path, dir: &Path) -> Result<ExportReport, ReviewError> 
             if !writers.contains_key(m.topic) {
                 let name = format!("{}.csv", m.topic.trim_start_matches('/').replace('/', "_"));
                 let file = dir.join(name);
+                guard.claim("--csv", &file).map_err(|e| out_err(&file, &e.reason()))?;
                 let mut w = csv::Writer::from_path(&file).map_err(|e| out_err(&file, &e))?;
                 let columns: Vec<String> = leaves.iter().map(|(k, _)| k.clone()).collect();
                 let mut header = vec!["time_s".to_owned()];

@@ -79,6 +79,10 @@ pub struct ScenarioMeta {
 /// (serde works in the `no_std` crate); keys are its field names, defaults its defaults.
 pub type FswSection = fsw::FswConfig;
 
+/// \[s\] The largest simulated-time limit: the upper bound of `[stop] max_time_s` and of
+/// `sil run --max-time-s`.
+pub const MAX_TIME_S_LIMIT: f64 = 1e6;
+
 /// The `[stop]` table: when the run ends (whichever comes first).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -102,7 +106,7 @@ impl StopRule {
     /// Check the stop rule's ranges.
     pub fn validate(&self) -> Result<(), ParamError> {
         let t = self.max_time_s;
-        if t > 0.0 && t <= 1e6 {
+        if t > 0.0 && t <= MAX_TIME_S_LIMIT {
             Ok(())
         } else {
             Err(ParamError {
@@ -162,6 +166,9 @@ impl Scenario {
         };
         if self.meta.name.trim().is_empty() {
             return Err(text("scenario.name", &self.meta.name, "a non-empty name"));
+        }
+        if !is_safe_name(&self.meta.name) {
+            return Err(text("scenario.name", &self.meta.name, SAFE_NAME_RULE));
         }
         let d = &self.meta.description;
         if d.trim().is_empty() || d.contains(['\n', '\r']) {
@@ -275,6 +282,21 @@ impl Scenario {
     }
 }
 
+/// The rule of [`is_safe_name`], as error messages state it.
+pub const SAFE_NAME_RULE: &str = "a name of letters, digits, `_`, `-` and `.`, not starting with `.` (it names the campaign directory out/mc/NAME: one path component, so no `/` or spaces), e.g. \"my_scenario-2\"";
+
+/// Whether `name` is a safe scenario name: non-empty, only ASCII letters, digits, `_`,
+/// `-` and `.`, and not starting with `.`. Such a name is one path component that stays
+/// inside the directory it is joined to (`out/mc/NAME`): no `/`, no `..`, not absolute.
+#[must_use]
+pub fn is_safe_name(name: &str) -> bool {
+    !name.is_empty()
+        && !name.starts_with('.')
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+}
+
 /// Where a scenario came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ScenarioOrigin {
@@ -360,13 +382,21 @@ impl fmt::Display for ScenarioError {
         }
         f.write_str(": ")?;
         match &self.kind {
-            ScenarioErrorKind::NotFound { builtins } => write!(
-                f,
-                "no built-in scenario is named `{}` and no file was found at path `{}`\n  = help: use a built-in scenario ({}) or the path of a scenario .toml file",
-                self.origin,
-                self.origin,
-                builtins.join(", ")
-            ),
+            ScenarioErrorKind::NotFound { builtins } => {
+                write!(
+                    f,
+                    "no built-in scenario is named `{}` and no file was found at path `{}`",
+                    self.origin, self.origin
+                )?;
+                if let Some(best) = closest_name(&self.origin, builtins) {
+                    write!(f, "\n  = help: did you mean `{best}`?")?;
+                }
+                write!(
+                    f,
+                    "\n  = help: use a built-in scenario ({}) or the path of a scenario .toml file",
+                    builtins.join(", ")
+                )
+            }
             ScenarioErrorKind::Io(e) => write!(
                 f,
                 "cannot read the scenario file: {e}\n  = help: check that the path names a readable UTF-8 TOML file"
@@ -425,6 +455,39 @@ impl std::error::Error for ScenarioError {
             _ => None,
         }
     }
+}
+
+/// The name of `names` closest to `given` (or to its file stem, for a path such as
+/// `blast_of_wnd.toml`) by edit distance, when it is close enough to be a typo: at most
+/// a third of its length, and at least 1, edits away.
+fn closest_name<'a>(given: &str, names: &'a [String]) -> Option<&'a str> {
+    let stem = Path::new(given).file_stem().and_then(|s| s.to_str()).unwrap_or(given);
+    let mut best: Option<(usize, &str)> = None;
+    for name in names {
+        let d = levenshtein(given, name).min(levenshtein(stem, name));
+        if best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, name));
+        }
+    }
+    best.filter(|&(d, name)| d <= (name.chars().count() / 3).max(1))
+        .map(|(_, name)| name)
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions) between `a` and `b`, in
+/// characters.
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let substitution = diagonal + usize::from(ca != *cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(diagonal + 1);
+        }
+    }
+    row[b.len()]
 }
 
 /// The built-in scenarios as (name, TOML source), sorted by name.
@@ -732,6 +795,41 @@ mod unit {
         assert!(!glob("*_euler_deg", "canopy_rates_dps"));
         assert!(glob("span_m", "span_m"));
         assert!(!glob("span_m", "span_mm"));
+    }
+
+    #[test]
+    fn names_are_safe_path_components() {
+        for ok in ["ballistic", "blast_of_wind", "a.b-c_2", "X"] {
+            assert!(is_safe_name(ok), "{ok}");
+        }
+        for bad in ["", "/abs/x", "../../x", "a/b", "..", ".hidden", "a b", "a\\b", "é"] {
+            assert!(!is_safe_name(bad), "{bad}");
+        }
+        for (name, _) in builtins() {
+            assert!(is_safe_name(name), "built-in {name}");
+        }
+    }
+
+    #[test]
+    fn the_closest_builtin_is_suggested_for_a_typo() {
+        assert_eq!(levenshtein("", "abc"), 3);
+        assert_eq!(levenshtein("kitten", "sitting"), 3);
+        assert_eq!(levenshtein("blast_of_wnd", "blast_of_wind"), 1);
+        let names: Vec<String> = builtins().iter().map(|(n, _)| (*n).to_owned()).collect();
+        assert_eq!(closest_name("blast_of_wnd", &names), Some("blast_of_wind"));
+        assert_eq!(closest_name("dir/balistic.toml", &names), Some("ballistic"));
+        assert_eq!(closest_name("something_else_entirely", &names), None);
+    }
+
+    #[test]
+    fn the_stop_time_cap_is_the_one_stated() {
+        assert_eq!(format!("(0, {MAX_TIME_S_LIMIT:e}]"), "(0, 1e6]");
+        let rule = |t| StopRule {
+            max_time_s: t,
+            stop_at_touchdown: true,
+        };
+        assert!(rule(MAX_TIME_S_LIMIT).validate().is_ok());
+        assert!(rule(MAX_TIME_S_LIMIT * 1.000_001).validate().is_err());
     }
 
     #[test]

@@ -140,7 +140,7 @@ fn ctrl_c_ends_a_run_after_the_current_tick_and_finishes_the_log() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted at t = "), "{err}");
+    assert!(err.contains("interrupted by SIGINT (Ctrl-C) at t = "), "{err}");
     // The summary of the flight so far is printed and recorded; the log reads to its end.
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["touched_down"], false);

@@ -241,12 +241,80 @@ fn ctrl_c_ends_the_flight_stops_qemu_and_finishes_the_log() {
     signal(child.id(), "-INT");
     let (code, err) = stderr_of(child);
     assert_eq!(code, Some(130), "{err}");
-    assert!(err.contains("interrupted at t = "), "{err}");
+    assert!(err.contains("interrupted by SIGINT (Ctrl-C) at t = "), "{err}");
     assert!(gone(qemu), "QEMU {qemu} still runs after Ctrl-C");
     // A complete log (summary written) of the flight so far.
     let (msgs, meta) = read(&log_path);
     assert!(msgs.iter().any(|m| m.0 == "/plant/end"));
     assert_eq!(meta["summary"]["touched_down"], "false");
+}
+
+/// As `timeout`, Slurm or Kubernetes end a job: SIGTERM to sil (QEMU, in its own process
+/// group, gets nothing). The run ends after its tick, the link stops QEMU, the log is
+/// finished (indexed: the `mcap` crate reads it too) with the summary so far, exit 143.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn sigterm_ends_the_flight_stops_qemu_and_finishes_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let log_path = dir.path().join("t.mcap");
+    let summary_path = dir.path().join("t.json");
+    let child = sil_bin()
+        .args(["run", "--quiet", "--scenario", "blast_of_wind", "--pil", "--firmware"])
+        .arg(firmware())
+        .arg("--out")
+        .arg(&log_path)
+        .arg("--summary")
+        .arg(&summary_path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let qemu = qemu_child_of(child.id());
+    std::thread::sleep(Duration::from_secs(1));
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: kill(2) of our own child, not yet reaped.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(143), "{err}");
+    assert!(err.contains("terminated by SIGTERM at t = "), "{err}");
+    assert!(gone(qemu), "QEMU {qemu} still runs after SIGTERM");
+    // The summary so far, printed and written.
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(std::fs::read(&summary_path).unwrap(), out.stdout);
+    assert_eq!(summary["touched_down"], false);
+    let flown_s = summary["sim_time_s"].as_f64().unwrap();
+    // A complete log of the flight so far: sil's reader (no damage) …
+    let (msgs, meta) = read(&log_path);
+    assert!(msgs.iter().any(|m| m.0 == "/plant/end"));
+    assert_eq!(meta["summary"]["touched_down"], "false");
+    assert_eq!(meta["sil"]["mode"], "PIL");
+    let last_tick = msgs.iter().filter(|m| m.0 == "/plant/tick").map(|m| m.1).max().unwrap();
+    assert!(
+        (last_tick as f64 * 1e-9 - flown_s).abs() < 0.011,
+        "{last_tick} ns vs {flown_s} s"
+    );
+    // … and the mcap crate's indexed reading.
+    let bytes = std::fs::read(&log_path).unwrap();
+    let mcap_summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    assert!(!mcap_summary.chunk_indexes.is_empty());
+    let stats = mcap_summary.stats.as_ref().expect("a statistics record");
+    let mut streamed = 0u64;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        m.unwrap();
+        streamed += 1;
+    }
+    assert_eq!(streamed, stats.message_count);
+    let mut indexed = 0u64;
+    for index in &mcap_summary.chunk_indexes {
+        indexed += mcap_summary
+            .stream_chunk(&bytes, index)
+            .unwrap()
+            .map(|m| m.map(|_| 1))
+            .sum::<Result<u64, _>>()
+            .unwrap();
+    }
+    assert_eq!(indexed, stats.message_count);
 }
 
 #[test]
