@@ -22,7 +22,8 @@
 #                       the reader of Foxglove and Lichtblick) and a Python venv .venv with
 #                       requirements.txt (`mcap`); needs node, npm, python3 and its venv module
 #   make log-readers-test  whether our logs play in the MCAP tools: a whole blast_of_wind and
-#                       one ended by SIGTERM after 3 s (exit 143, a finished log) into
+#                       runs ended by SIGTERM and SIGHUP (SIL) and by SIGTERM (PIL; needs
+#                       qemu-system-arm) (exit 143 / 129, a finished log) into
 #                       $(OUT)/readers/, each read by `sil inspect --json` (mcap crate),
 #                       @mcap/core's indexed reader and Python's mcap: every channel's count
 #                       equal (tools/mcap-readers/check.sh); prints the full log's size
@@ -123,26 +124,31 @@ $(READERS)/.venv/.installed: $(READERS)/requirements.txt
 	$(READERS)/.venv/bin/python -m pip install --disable-pip-version-check -q -r $(READERS)/requirements.txt
 	touch $@
 
-# Both logs are checked whatever the first check says; the target fails if either fails
-# (or the SIGTERM run does not exit with 143 = 128 + SIGTERM after finishing its log).
-log-readers-test: mcap-readers
+# Every log is checked whatever the checks before say; the target fails if any fails (or
+# a signalled run does not exit with 128 + the signal's number after finishing its log).
+# SIL runs end by SIGTERM (143) and SIGHUP (129) after 3 s, a PIL run (the firmware under
+# QEMU) by SIGTERM after 5 s.
+log-readers-test: mcap-readers fsw-firmware
 	$(CARGO) build --release -p sil --bin sil
 	mkdir -p $(OUT)/readers
-	rm -f $(OUT)/readers/blast_of_wind.mcap $(OUT)/readers/blast_of_wind_sigterm.mcap
+	rm -f $(OUT)/readers/*.mcap
 	@status=0; \
 	echo "== a whole blast_of_wind"; \
 	./target/release/sil run --scenario blast_of_wind --quiet --out $(OUT)/readers/blast_of_wind.mcap \
 		--summary $(OUT)/readers/blast_of_wind.json > /dev/null || status=1; \
 	bash $(READERS)/check.sh $(OUT)/readers/blast_of_wind.mcap || status=1; \
-	echo "== blast_of_wind ended by SIGTERM after 3 s"; \
-	rc=0; timeout --preserve-status -s TERM 3 ./target/release/sil run --scenario blast_of_wind --quiet \
-		--out $(OUT)/readers/blast_of_wind_sigterm.mcap > $(OUT)/readers/blast_of_wind_sigterm.json || rc=$$?; \
-	if [ $$rc -eq 143 ]; then echo "sil run: exit status 143 (SIGTERM), as expected"; \
-	else echo "FAIL: sil run ended by SIGTERM: exit status $$rc, expected 143"; status=1; fi; \
-	bash $(READERS)/check.sh $(OUT)/readers/blast_of_wind_sigterm.mcap || status=1; \
+	for case in "TERM 143 3 sigterm" "HUP 129 3 sighup" "TERM 143 5 pil_sigterm --pil --firmware $(FIRMWARE)"; do \
+		set -- $$case; sig=$$1; want=$$2; after=$$3; name=$$4; shift 4; \
+		echo "== blast_of_wind $$* ended by SIG$$sig after $$after s"; \
+		rc=0; timeout --preserve-status -s $$sig $$after ./target/release/sil run --scenario blast_of_wind --quiet "$$@" \
+			--out $(OUT)/readers/blast_of_wind_$$name.mcap > $(OUT)/readers/blast_of_wind_$$name.json || rc=$$?; \
+		if [ $$rc -eq $$want ]; then echo "sil run: exit status $$want (SIG$$sig), as expected"; \
+		else echo "FAIL: sil run ended by SIG$$sig: exit status $$rc, expected $$want"; status=1; fi; \
+		bash $(READERS)/check.sh $(OUT)/readers/blast_of_wind_$$name.mcap || status=1; \
+	done; \
 	echo "full blast_of_wind log: $$(stat -c %s $(OUT)/readers/blast_of_wind.mcap) bytes ($(OUT)/readers/blast_of_wind.mcap)"; \
 	if [ $$status -ne 0 ]; then echo "log-readers-test: FAILED"; exit 1; fi; \
-	echo "log-readers-test: both logs read alike by the three MCAP readers"
+	echo "log-readers-test: every log read alike by the three MCAP readers"
 
 # #[ignore]d in `make test`; FUZZ_SEED picks the random stream (a failure prints its seed
 # and case to re-run).

@@ -97,7 +97,8 @@ pub struct McapCounts {
     pub chunks: Option<u64>,
     /// Chunks whose chunk index points at message index records: an indexed reader
     /// (`@mcap/core`'s `McapIndexedReader`, Foxglove, Lichtblick) refuses a chunk
-    /// without them that holds messages.
+    /// without them that holds messages (a chunk of only schema and channel records,
+    /// message times both zero, needs none).
     pub chunks_with_message_indexes: Option<u64>,
     /// Disagreements between the three counts, and where a reader failed; empty for a
     /// sound file.
@@ -227,8 +228,15 @@ pub fn mcap_counts_of(bytes: &[u8]) -> McapCounts {
     // The message indexes of the chunks.
     out.chunks = Some(summary.chunk_indexes.len() as u64);
     let mut indexed = 0u64;
+    // Chunks without message indexes whose message times are not both zero: `@mcap/core`
+    // takes a chunk without message indexes for one without messages only when both
+    // times are zero (a chunk of schema and channel records), and refuses any other.
+    let mut unplayable = 0u64;
     for (k, index) in summary.chunk_indexes.iter().enumerate() {
         if index.message_index_offsets.is_empty() {
+            if index.message_start_time != 0 || index.message_end_time != 0 {
+                unplayable += 1;
+            }
             continue;
         }
         indexed += 1;
@@ -263,7 +271,7 @@ pub fn mcap_counts_of(bytes: &[u8]) -> McapCounts {
                     c.messages
                 ));
             }
-            if indexed as usize == summary.chunk_indexes.len() {
+            if unplayable == 0 {
                 if let Some(i) = c.message_index.filter(|&i| i != c.messages) {
                     out.errors.push(format!(
                         "{topic}: the stream has {} message records, the message indexes list {i}",
@@ -273,9 +281,9 @@ pub fn mcap_counts_of(bytes: &[u8]) -> McapCounts {
             }
         }
     }
-    if indexed > 0 && (indexed as usize) < summary.chunk_indexes.len() {
+    if unplayable > 0 {
         out.errors.push(format!(
-            "only {indexed} of the {} chunks have message indexes",
+            "{unplayable} of the {} chunks hold messages but no message indexes (Foxglove's indexed reader refuses them)",
             summary.chunk_indexes.len()
         ));
     }

@@ -5,15 +5,15 @@
 //! (`signal-hook`, async-signal-safe): the first signal sets a shared stop flag, which the
 //! work polls between steps ([`crate::run::RunOptions::stop`]: the flight ends after the
 //! current tick and the log is finished with the summary so far); a second signal of any
-//! of the three ends the process at once (`_exit`) with that signal's status, 128 + its
-//! number. The first signal is remembered, so that the caller can name it and exit with
+//! of the three, [`REPEAT_WINDOW_NS`] or more after the first, ends the process at once
+//! (`_exit`) with that signal's status, 128 + its number. The first signal is remembered, so that the caller can name it and exit with
 //! its status: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP, the codes a shell reports
 //! for a process killed by them.
 //!
 //! The handlers stay for the life of the process: unregistering a `signal-hook` action
 //! leaves the signal ignored, not back at its default.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use signal_hook::consts::signal::{SIGHUP, SIGINT, SIGTERM};
@@ -102,6 +102,33 @@ pub struct StopSignals {
     stop: Arc<AtomicBool>,
     /// The number of the first signal (0: none yet).
     which: Arc<AtomicUsize>,
+    /// \[ns\] When the first signal came (`CLOCK_MONOTONIC`).
+    first_ns: Arc<AtomicU64>,
+}
+
+/// \[ns\] A signal within this time of the first one is the same request, not a second
+/// one: `timeout` signals its child and then the child's process group, so a `sil run`
+/// under it gets SIGTERM twice within microseconds, and would otherwise exit at once
+/// without finishing its log. A person pressing Ctrl-C again takes longer.
+pub const REPEAT_WINDOW_NS: u64 = 1_000_000_000;
+
+/// A signal at `now_ns` after a first one at `first_ns` is a second request (exit at
+/// once), not the first one repeated.
+#[must_use]
+pub fn is_second_request(first_ns: u64, now_ns: u64) -> bool {
+    now_ns.saturating_sub(first_ns) >= REPEAT_WINDOW_NS
+}
+
+/// \[ns\] The monotonic clock (async-signal-safe).
+fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes the timespec we own; CLOCK_MONOTONIC always exists.
+    unsafe {
+        libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts);
+    }
+    (ts.tv_sec as u64)
+        .saturating_mul(1_000_000_000)
+        .saturating_add(ts.tv_nsec as u64)
 }
 
 impl StopSignals {
@@ -111,6 +138,7 @@ impl StopSignals {
         let signals = StopSignals {
             stop: Arc::new(AtomicBool::new(false)),
             which: Arc::new(AtomicUsize::new(0)),
+            first_ns: Arc::new(AtomicU64::new(0)),
         };
         for sig in StopSignal::ALL {
             let n = sig.number();
@@ -119,12 +147,25 @@ impl StopSignals {
                     "cannot install the handler of {sig}: {e}\n  = help: sil ends a run gracefully on SIGINT, SIGTERM and SIGHUP; without the handler it cannot run (is the signal blocked by the caller?)"
                 )
             };
-            // Order matters: the exit is armed only once the flag is set, i.e. from the
-            // second signal on; the first one records which signal came, then sets the flag.
-            signal_hook::flag::register_conditional_shutdown(n, i32::from(sig.exit_code()), signals.stop.clone())
-                .map_err(fail)?;
-            signal_hook::flag::register_usize(n, signals.which.clone(), n.unsigned_abs() as usize).map_err(fail)?;
-            signal_hook::flag::register(n, signals.stop.clone()).map_err(fail)?;
+            let (stop, which, first_ns) = (signals.stop.clone(), signals.which.clone(), signals.first_ns.clone());
+            let code = i32::from(sig.exit_code());
+            let action = move || {
+                let now = monotonic_ns();
+                if stop.load(Ordering::SeqCst) {
+                    // A second signal: exit at once, unless it is the first one again.
+                    if is_second_request(first_ns.load(Ordering::SeqCst), now) {
+                        signal_hook::low_level::exit(code);
+                    }
+                    return;
+                }
+                which.store(n.unsigned_abs() as usize, Ordering::SeqCst);
+                first_ns.store(now, Ordering::SeqCst);
+                stop.store(true, Ordering::SeqCst);
+            };
+            // SAFETY: the action only touches atomics, reads the monotonic clock
+            // (clock_gettime is async-signal-safe) and calls `_exit`: all allowed in a
+            // signal handler. It allocates nothing and takes no lock.
+            unsafe { signal_hook::low_level::register(n, action) }.map_err(fail)?;
         }
         Ok(signals)
     }
@@ -156,6 +197,18 @@ impl StopSignals {
 #[cfg(test)]
 mod unit {
     use super::*;
+
+    #[test]
+    fn a_signal_within_the_window_of_the_first_is_the_same_request() {
+        let first = 5_000_000_000;
+        assert!(!is_second_request(first, first));
+        assert!(!is_second_request(first, first + 20_000));
+        assert!(!is_second_request(first, first + REPEAT_WINDOW_NS - 1));
+        assert!(is_second_request(first, first + REPEAT_WINDOW_NS));
+        assert!(is_second_request(first, first + 3 * REPEAT_WINDOW_NS));
+        // A clock read before the first (another thread's handler) is no second request.
+        assert!(!is_second_request(first, first - 1));
+    }
 
     #[test]
     fn exit_codes_are_128_plus_the_signal_number() {

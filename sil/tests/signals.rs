@@ -390,7 +390,10 @@ fn sigterm_ends_a_what_if_replay_after_the_current_step_with_its_log_finished() 
 }
 
 #[test]
-fn a_second_signal_ends_a_run_at_once_with_its_own_status() {
+fn signals_back_to_back_are_one_request_and_end_the_run_gracefully() {
+    // `timeout` signals its child and then the child's process group: two signals within
+    // microseconds. They are one request (signals::REPEAT_WINDOW_NS), not "a second
+    // signal: exit at once", so the log is finished.
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("flight.mcap");
     let mut child = sil()
@@ -401,15 +404,17 @@ fn a_second_signal_ends_a_run_at_once_with_its_own_status() {
         .spawn()
         .unwrap();
     wait_until_growing(&log, &mut child);
-    // Back to back: the second arrives while the first's graceful end has hardly begun.
-    // (Both pending at once, the kernel hands SIGHUP, the lower number, over first.)
+    send(&child, libc::SIGTERM);
     send(&child, libc::SIGTERM);
     send(&child, libc::SIGHUP);
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     let code = out.status.code();
+    // Both pending at once, the kernel hands SIGHUP, the lower number, over first.
     assert!(code == Some(129) || code == Some(143), "{code:?}: {err}");
-    // No graceful end: no summary printed, no message of the flight so far.
-    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
-    assert!(!err.contains("the flight so far"), "{err}");
+    assert!(err.contains("the flight so far"), "{err}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the summary is printed");
+    assert_eq!(summary["scenario"], "blast_of_wind_nav");
+    let end = sil::log::stream_log(&log, |_| std::ops::ControlFlow::Continue(())).unwrap();
+    assert!(end.damage.is_none(), "the log is finished: {:?}", end.damage);
 }
