@@ -18,6 +18,8 @@
 //! `target/tmp/fuzz_log/seed-S-case-K.mcap`. Other settings: `FUZZ_CLASSES=cut,flip`
 //! (default `bytes,cut,flip,splice`).
 
+mod common;
+use common::{fly, shortened};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
@@ -27,31 +29,9 @@ use std::time::{Duration, Instant};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sil::log::{self, LogItem};
-use sil::run::{run, RunOptions};
-use sil::scenario::{self, LoadedScenario};
 
 /// (topic, time, sequence, bytes) of one message.
 type Message = (String, u64, u32, Vec<u8>);
-
-fn fly(sc: &LoadedScenario, seed: u64, out: &Path) {
-    run(
-        sc,
-        &RunOptions {
-            seed,
-            out: Some(out.to_owned()),
-            progress: false,
-            single_thread: true,
-            ..RunOptions::default()
-        },
-    )
-    .expect("run");
-}
-
-fn shortened(name: &str, max_time_s: f64) -> LoadedScenario {
-    let mut sc = scenario::load(name).expect("builtin");
-    sc.scenario.stop.max_time_s = sc.scenario.stop.max_time_s.min(max_time_s);
-    sc
-}
 
 /// What the reader made of a file: the messages handed over (also when it then returned
 /// an error), and its verdict.

@@ -2,6 +2,8 @@
 //! summary from the log alone, every channel decodable and valid against its schema,
 //! damaged logs read up to the damage, and a bounded fuzz run of the log reader.
 
+mod common;
+use common::{fly, shortened};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -11,31 +13,10 @@ use proptest::prelude::*;
 use sil::log::{self, LogItem};
 use sil::review::{self, ReplayOptions};
 use sil::run::{run, RunOptions};
-use sil::scenario::{self, LoadedScenario};
+use sil::scenario;
 
 fn sil_bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sil"))
-}
-
-fn fly(sc: &LoadedScenario, seed: u64, out: &Path) -> sil::run::RunOutput {
-    run(
-        sc,
-        &RunOptions {
-            seed,
-            out: Some(out.to_owned()),
-            progress: false,
-            single_thread: true,
-            pil: None,
-            stop: None,
-        },
-    )
-    .expect("run")
-}
-
-fn shortened(name: &str, max_time_s: f64) -> LoadedScenario {
-    let mut sc = scenario::load(name).expect("builtin");
-    sc.scenario.stop.max_time_s = sc.scenario.stop.max_time_s.min(max_time_s);
-    sc
 }
 
 /// (topic, time, sequence, bytes) of one message.
