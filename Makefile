@@ -30,6 +30,10 @@
 #   make fuzz-log       the log reader fuzzed for $(FUZZ_SECONDS) s (sil/tests/fuzz_log.rs):
 #                       cuts, byte flips, garbage splices of a real log never panic and read
 #                       an exact prefix (make fuzz-log FUZZ_SECONDS=600 FUZZ_SEED=7)
+#   make log-identity   every built-in scenario flown for $(MAX_TIME_S) s by the sil of $(BASE)
+#                       (default HEAD) and of the work tree: logs byte-identical, summaries
+#                       identical but for wall_time_s (tools/log-identity.sh; builds $(BASE)
+#                       in the worktree target/log-identity/base); make log-identity BASE=HEAD~3
 #   make clean          remove target/ (host and embedded builds) and out/
 
 CARGO ?= cargo
@@ -41,9 +45,11 @@ PYTHON ?= python3
 READERS := tools/mcap-readers
 FUZZ_SECONDS ?= 60
 FUZZ_SEED ?= 0
+BASE ?= HEAD
+MAX_TIME_S ?= 600
 
 .DEFAULT_GOAL := build
-.PHONY: build run run-pil test test-campaigns bench doc fsw-embedded fsw-size fsw-firmware pil-test pil-insn mcap-readers log-readers-test fuzz-log clean
+.PHONY: build run run-pil test test-campaigns bench doc fsw-embedded fsw-size fsw-firmware pil-test pil-insn mcap-readers log-readers-test fuzz-log log-identity clean
 
 build:
 	$(CARGO) build --release --workspace
@@ -154,6 +160,10 @@ log-readers-test: mcap-readers fsw-firmware
 # and case to re-run).
 fuzz-log:
 	FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_SEED=$(FUZZ_SEED) $(CARGO) test --profile release-test -p sil --test fuzz_log -- --ignored --nocapture
+
+# Exit status 1 when a scenario's log or summary differs (named in the last line).
+log-identity:
+	MAX_TIME_S=$(MAX_TIME_S) CARGO=$(CARGO) bash tools/log-identity.sh $(BASE)
 
 clean:
 	$(CARGO) clean
