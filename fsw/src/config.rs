@@ -76,6 +76,10 @@ impl core::fmt::Display for ConfigError {
     }
 }
 
+/// `core::error::Error` (`no_std`): a [`ConfigError`] goes into `Box<dyn Error>` and error
+/// chains like any error; it has no source.
+impl core::error::Error for ConfigError {}
+
 /// `Ok` when `ok` holds and `value` is not NaN.
 pub(crate) fn check(key: &'static str, value: f32, ok: bool, expected: &'static str) -> Result<(), ConfigError> {
     if ok && !value.is_nan() {

@@ -179,6 +179,23 @@ fn config_out_of_range_is_refused() {
 }
 
 #[test]
+fn config_error_is_an_error() {
+    let err = Fsw::new(&FswConfig {
+        nav_fix_timeout_s: 0.0,
+        ..FswConfig::default()
+    })
+    .err()
+    .unwrap();
+    let boxed: Box<dyn std::error::Error + Send + Sync> = Box::new(err);
+    assert!(boxed.source().is_none());
+    assert_eq!(
+        boxed.to_string(),
+        "fsw.nav_fix_timeout_s = 0 is out of range: expected (0, 60]"
+    );
+    assert_eq!(boxed.downcast_ref::<ConfigError>(), Some(&err));
+}
+
+#[test]
 fn heading_profile_and_constant_deflection_modes_are_validated() {
     use fsw::guidance::{GuidanceMode, HeadingStep};
     let mut c = FswConfig::default();

@@ -108,18 +108,25 @@ impl AtmosphereEstimator {
             if est.valid {
                 self.last_wind = est;
                 let w = est.wind_filtered_ned_mps;
+                // `false`: the sample was refused (non-finite, or older than the last one)
+                // and counted (`WindPredictor::rejected_count`); nothing else to do here.
                 let _ = self.predictor.push(-fix.position_ned_m[2], time_s, [w[0], w[1]]);
             }
         }
         // Incremental refit: at most FIT_EVALUATIONS_PER_STEP sample evaluations per tick
-        // (the whole fit in one tick would be ≈ 27 ms on a 168 MHz Cortex-M4F).
+        // (the whole fit in one tick would be ≈ 27 ms on a 168 MHz Cortex-M4F). `true` when
+        // a fit was accepted in this call: it is read below through `fit()` and
+        // `updates_done()` at every tick anyway; a refused fit keeps the previous one and
+        // is counted (`WindPredictor::failed_fits`).
         let _ = self.predictor.step_fit(time_s);
-        if let Some(air) = &inputs.air_data {
-            let _ = self
+        // The density EKF's estimate after this tick's air-data sample, if any (`update`
+        // returns `telemetry` of the new state).
+        let rho = match &inputs.air_data {
+            Some(air) => self
                 .density
-                .update(&self.density_params, &DensityMeasurement::from(air));
-        }
-        let rho = self.density.telemetry(&self.density_params);
+                .update(&self.density_params, &DensityMeasurement::from(air)),
+            None => self.density.telemetry(&self.density_params),
+        };
         let fit = self.predictor.fit();
         AtmosphereTelemetry {
             header,

@@ -73,27 +73,6 @@ impl NavEstimate {
     }
 }
 
-/// Navigation health and uncertainty of one tick (all σ's 1-σ; NaN when unknown).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NavTelemetry {
-    /// Mode of the last step.
-    pub mode: NavMode,
-    /// \[m\] NED position σ of C.
-    pub position_sigma_m: [f32; 3],
-    /// [m/s] NED velocity σ of C.
-    pub velocity_sigma_mps: [f32; 3],
-    /// \[rad\] canopy [φ, θ, ψ] σ.
-    pub canopy_euler_sigma_rad: [f32; 3],
-    /// \[rad\] payload [φ, θ, ψ] σ.
-    pub payload_euler_sigma_rad: [f32; 3],
-    /// [rad/s] payload gyro-bias estimate, body axes.
-    pub gyro_bias_radps: [f32; 3],
-    /// Normalised innovation squared of the last fused fix (chi-square, 6 dof).
-    pub fix_nis: f32,
-    /// Samples ignored since start.
-    pub rejected_samples: u32,
-}
-
 /// The navigator: every on-board estimate, with the fix staleness bookkeeping.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Navigator {
@@ -127,10 +106,6 @@ pub struct Navigator {
     /// [rad/s] the last payload gyro sample as measured.
     payload_gyro_last: Option<[f32; 3]>,
 }
-
-/// Transition alias: the former pass-through state is now the navigator
-/// ([`NavMode::PassThrough`] reproduces it).
-pub type MeasuredState = Navigator;
 
 /// Element-wise square root.
 fn sqrt3(v: [f32; 3]) -> [f32; 3] {
@@ -579,21 +554,6 @@ impl Navigator {
                 .air
                 .map(|a| [a.airspeed_mps, a.angle_of_attack_rad, a.sideslip_rad]),
             NavMode::Filter => self.air.value(),
-        }
-    }
-
-    /// Uncertainty and health of this tick.
-    #[must_use]
-    pub fn telemetry(&self) -> NavTelemetry {
-        NavTelemetry {
-            mode: self.mode,
-            position_sigma_m: self.position_sigma_m(),
-            velocity_sigma_mps: self.velocity_sigma_mps(),
-            canopy_euler_sigma_rad: self.canopy_euler_sigma_rad(),
-            payload_euler_sigma_rad: self.payload_euler_sigma_rad(),
-            gyro_bias_radps: self.gyro_bias_radps(),
-            fix_nis: self.fix_nis(),
-            rejected_samples: self.rejected_samples(),
         }
     }
 }
