@@ -21,7 +21,7 @@
 #    $DIR/runs/{base,current}/SCENARIO.{mcap,json} (stderr in SCENARIO.err), one run at a
 #    time; the logs are compared with cmp, the summaries with their `wall_time_s` line removed.
 # 4. A table: scenario, size of the work tree's log in bytes, identical (yes / no and what
-#    differs). Exit status 0 if every scenario is identical, 1 naming those that are not
+#    differs: log, with the base's size when it is another, and / or summary). Exit status 0 if every scenario is identical, 1 naming those that are not
 #    (or whose run failed), 2 on a usage or build error.
 #
 # Environment: MAX_TIME_S (600), LOG_IDENTITY_PROFILE (release: the cargo profile of both
@@ -105,21 +105,24 @@ while read -r s; do
     verdict=yes
     bytes=-
     if ! has "$BASE_SCENARIOS" "$s"; then
-        verdict="no (not a scenario of the base)"
+        verdict="no: not a scenario of the base"
     elif ! has "$CURRENT_SCENARIOS" "$s"; then
-        verdict="no (not a scenario of the work tree)"
+        verdict="no: not a scenario of the work tree"
     else
         rc_base=0; fly "$BASE_SIL" "$RUNS/base" "$s" || rc_base=$?
         rc_current=0; fly "$CURRENT_SIL" "$RUNS/current" "$s" || rc_current=$?
         [ -f "$RUNS/current/$s.mcap" ] && bytes=$(stat -c %s "$RUNS/current/$s.mcap")
         if [ "$rc_base" -ne 0 ] || [ "$rc_current" -ne 0 ]; then
-            verdict="no (sil run exit status: base $rc_base, work tree $rc_current; see $RUNS/*/$s.err)"
+            verdict="no: sil run exit status $rc_base (base), $rc_current (work tree); see $RUNS/*/$s.err"
         else
             what=()
-            cmp -s "$RUNS/base/$s.mcap" "$RUNS/current/$s.mcap" || what+=(log)
+            if ! cmp -s "$RUNS/base/$s.mcap" "$RUNS/current/$s.mcap"; then
+                base_bytes=$(stat -c %s "$RUNS/base/$s.mcap")
+                if [ "$base_bytes" = "$bytes" ]; then what+=(log); else what+=("log (base $base_bytes bytes)"); fi
+            fi
             summary_equal "$RUNS/base/$s.json" "$RUNS/current/$s.json" || what+=(summary)
             if [ ${#what[@]} -gt 0 ]; then
-                verdict="no (differ: ${what[*]})"
+                verdict="no: $(IFS=,; echo "${what[*]}" | sed 's/,/, /g')"
             fi
         fi
     fi
