@@ -126,13 +126,25 @@ impl BlockBuilder {
     /// Append one message body of `topic` (`replayed`: a replayed fsw output of a what-if
     /// log). Checks its length and that it has a header.
     pub fn push(&mut self, topic: Topic, replayed: bool, body: &[u8]) -> Result<(), BlockError> {
+        let header = Self::check(topic, body)?;
+        self.push_checked(topic, replayed, body, &header);
+        Ok(())
+    }
+
+    /// The header of a body [`BlockBuilder::push`] would take: `Err` when it is too long
+    /// or has no header.
+    pub fn check(topic: Topic, body: &[u8]) -> Result<Header, BlockError> {
         if body.len() > interfaces::wire::MAX_MESSAGE_LEN {
             return Err(BlockError::BodyTooLong {
                 topic: topic.name(),
                 len: body.len(),
             });
         }
-        let header = body_header(body).ok_or(BlockError::NoHeader { topic: topic.name() })?;
+        body_header(body).ok_or(BlockError::NoHeader { topic: topic.name() })
+    }
+
+    /// [`BlockBuilder::push`] of a body whose `header` [`BlockBuilder::check`] gave.
+    pub fn push_checked(&mut self, topic: Topic, replayed: bool, body: &[u8], header: &Header) {
         if self.topics.is_empty() {
             self.first_time_ns = header.time_us.saturating_mul(1000);
         }
@@ -140,7 +152,6 @@ impl BlockBuilder {
             .push(topic_index(topic) | if replayed { REPLAYED } else { 0 });
         self.lens.push(body.len() as u8);
         self.bodies.extend_from_slice(body);
-        Ok(())
     }
 
     /// Note that one of the log's other messages goes here, after the records so far (the

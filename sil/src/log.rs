@@ -592,14 +592,14 @@ impl LogWriter {
 
     /// Put a postcard body of `topic` (a recorded or a replayed message) into the block.
     fn push_body(&mut self, topic: Topic, body: &[u8], replay: bool) -> Result<(), LogError> {
-        if let Some(header) = crate::bus_block::body_header(body) {
-            self.end_chunk_if_due(header.time_us.saturating_mul(1000))?;
-        }
-        self.bus_block.push(topic, replay, body).map_err(|e| LogError::Encode {
+        // The header is decoded once: for the chunk's span here and for the block.
+        let header = BlockBuilder::check(topic, body).map_err(|e| LogError::Encode {
             path: self.path.clone(),
             topic: topic.name(),
             reason: e.to_string(),
         })?;
+        self.end_chunk_if_due(header.time_us.saturating_mul(1000))?;
+        self.bus_block.push_checked(topic, replay, body, &header);
         if self.bus_block.len() >= BLOCK_RECORDS {
             self.close_blocks()?;
         }
