@@ -92,8 +92,7 @@ pub(crate) fn check(key: &'static str, value: f32, ok: bool, expected: &'static 
 impl FswConfig {
     /// Check every parameter against its range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let t = self.nav_fix_timeout_s;
-        check("fsw.nav_fix_timeout_s", t, t > 0.0 && t <= 60.0, "(0, 60]")?;
+        crate::nav::check_fix_timeout(self.nav_fix_timeout_s)?;
         self.vehicle.validate()?;
         self.guidance.validate()?;
         self.motors.validate()?;

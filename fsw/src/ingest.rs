@@ -1,5 +1,6 @@
 //! Assembling one tick's inputs from decoded bus messages.
 
+use crate::math::all_finite;
 use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TickSync, WheelTelemetry};
 
 /// Message counters carried into telemetry.
@@ -7,7 +8,8 @@ use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry
 pub struct IngestCounters {
     /// Messages accepted.
     pub accepted: u32,
-    /// Messages rejected (invalid flag, non-finite values, wrong direction).
+    /// Messages rejected (invalid flag, non-finite values, out-of-order time, wrong
+    /// direction) and frames that did not decode.
     pub rejected: u32,
 }
 
@@ -33,15 +35,38 @@ pub struct FswInputs {
     pub counters: IngestCounters,
 }
 
+/// \[µs\] time of validity of the last accepted sample of each stream.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct LastTimes {
+    gyro: Option<u64>,
+    attitude: Option<u64>,
+    nav_fix: Option<u64>,
+    air_data: Option<u64>,
+    motor: Option<u64>,
+    wheels: Option<u64>,
+}
+
+/// `true` when `time_us` is newer than the stream's last accepted sample (or the first),
+/// and then records it.
+fn in_order(last: &mut Option<u64>, time_us: u64) -> bool {
+    let newer = last.is_none_or(|t| time_us > t);
+    if newer {
+        *last = Some(time_us);
+    }
+    newer
+}
+
 /// Collects messages until a [`TickSync`] closes the tick.
+///
+/// A sample is taken when it is marked valid, every field is finite and its time of
+/// validity is newer than that of the last sample taken from its stream; otherwise it is
+/// rejected (counted): a repeated or out-of-order sample never reaches the filters. The
+/// tick boundary itself is always taken: its time is the runner's clock.
 #[derive(Debug, Clone, Default)]
 pub struct InputAssembler {
     pending: FswInputs,
     counters: IngestCounters,
-}
-
-fn all_finite(values: &[f32]) -> bool {
-    values.iter().all(|v| v.is_finite())
+    last: LastTimes,
 }
 
 impl InputAssembler {
@@ -59,7 +84,11 @@ impl InputAssembler {
     /// Take one message. Returns the completed inputs when `msg` is the tick boundary.
     pub fn push(&mut self, msg: &BusMessage) -> Option<FswInputs> {
         let ok = match msg {
-            BusMessage::Gyro(m) if m.valid && all_finite(&m.omega_payload_body_radps) => {
+            BusMessage::Gyro(m)
+                if m.valid
+                    && all_finite(&m.omega_payload_body_radps)
+                    && in_order(&mut self.last.gyro, m.header.time_us) =>
+            {
                 self.pending.gyro = Some(*m);
                 true
             }
@@ -68,12 +97,18 @@ impl InputAssembler {
                     && all_finite(&m.euler_canopy_rad)
                     && all_finite(&m.omega_canopy_body_radps)
                     && all_finite(&m.euler_payload_rad)
-                    && all_finite(&m.omega_payload_body_radps) =>
+                    && all_finite(&m.omega_payload_body_radps)
+                    && in_order(&mut self.last.attitude, m.header.time_us) =>
             {
                 self.pending.attitude = Some(*m);
                 true
             }
-            BusMessage::NavFix(m) if m.valid && all_finite(&m.position_ned_m) && all_finite(&m.velocity_ned_mps) => {
+            BusMessage::NavFix(m)
+                if m.valid
+                    && all_finite(&m.position_ned_m)
+                    && all_finite(&m.velocity_ned_mps)
+                    && in_order(&mut self.last.nav_fix, m.header.time_us) =>
+            {
                 self.pending.nav_fix = Some(*m);
                 true
             }
@@ -85,7 +120,8 @@ impl InputAssembler {
                         m.heading_angle_rad,
                         m.angle_of_attack_rad,
                         m.sideslip_rad,
-                    ]) =>
+                    ])
+                    && in_order(&mut self.last.air_data, m.header.time_us) =>
             {
                 self.pending.air_data = Some(*m);
                 true
@@ -94,12 +130,17 @@ impl InputAssembler {
                 if m.valid
                     && all_finite(&m.pulley_angle_rad)
                     && all_finite(&m.pulley_rate_radps)
-                    && all_finite(&m.motor_current_a) =>
+                    && all_finite(&m.motor_current_a)
+                    && in_order(&mut self.last.motor, m.header.time_us) =>
             {
                 self.pending.motor = Some(*m);
                 true
             }
-            BusMessage::Wheels(m) if m.valid && all_finite(&m.wheel_momentum_nms) => {
+            BusMessage::Wheels(m)
+                if m.valid
+                    && all_finite(&m.wheel_momentum_nms)
+                    && in_order(&mut self.last.wheels, m.header.time_us) =>
+            {
                 self.pending.wheels = Some(*m);
                 true
             }
@@ -110,7 +151,8 @@ impl InputAssembler {
                 done.counters = self.counters;
                 return Some(done);
             }
-            // Invalid samples, non-finite values, and fsw → plant messages arriving at the fsw.
+            // Invalid samples, non-finite values, repeated or out-of-order times, and fsw →
+            // plant messages arriving at the fsw.
             _ => false,
         };
         if ok {

@@ -1,20 +1,25 @@
 //! Flight software of the Titan parafoil: `no_std`, no allocation, `f32`.
 //!
-//! Shape (one per component, see `shared/CONVENTIONS.md`): a documented, validated
-//! [`FswConfig`]; [`Fsw::new`] checks it (or [`FswConfig::validated`], then the infallible
-//! [`Fsw::from_valid`], which a flight computer writes straight into a static);
-//! [`Fsw::step`] is pure and deterministic — the
-//! same inputs and state give the same outputs on every target — and takes its time from
-//! the [`interfaces::TickSync`] in the inputs, never from a clock.
+//! **One shape for every component** (see `shared/CONVENTIONS.md`): the navigator
+//! ([`nav::Navigator`]), the atmosphere estimators ([`estimation`]: wind, its forward
+//! prediction, density), the guidance laws ([`guidance`]: NDI heading, lateral PD, crab),
+//! the command shaper and motor loops ([`control`]) and the payload attitude law
+//! ([`attitude`]) each own their parameters from `new(&Params) -> Result<Self,
+//! ConfigError>` (checked once; a `from_checked` twin for a validated [`FswConfig`]), have
+//! an argument-free `reset()`, and a `step` on a named input giving a named output; each
+//! states what its first step does.
 //!
-//! One tick: the navigation filter ([`nav::Navigator`]) takes the tick's samples (or
-//! hands them through in `pass_through` mode, the thesis' "every state known");
-//! guidance ([`guidance`]) flies the configured mode on that estimate — zero deflection,
-//! the NDI heading law of thesis §10.1 on the on-board model ([`model`]), a constant
-//! deflection, or a lateral-wind law; the command is shaped and split into the two motor
-//! voltage loops ([`control`]); the payload attitude law ([`attitude`]) computes its
-//! torque; the atmosphere estimators ([`estimation`]) update the wind, its forward
-//! prediction and the density. Everything goes out as bus messages in [`FswOutputs`].
+//! [`Fsw`] holds them and [`Fsw::step`] is one tick as the data flows: ingest (the
+//! [`InputAssembler`] has made the [`FswInputs`]) → navigate → guide → shape and control →
+//! estimate the atmosphere → point the payload → publish ([`FswOutputs`]). It is pure and
+//! deterministic — the same inputs and state give the same outputs on every target — and
+//! takes its time from the [`interfaces::TickSync`] in the inputs, never from a clock.
+//! [`Fsw::new`] checks the configuration ([`FswConfig::validated`], then the infallible
+//! [`Fsw::from_valid`], which a flight computer writes straight into a static).
+//!
+//! Every runner (the SIL's fsw thread, the Cortex-M4F firmware) drives the fsw through
+//! the same [`frame_loop::FrameLoop`]: frames in, one step per tick, the tick's messages
+//! out. Shared math and the attitude convention are in [`math`].
 #![no_std]
 #![warn(missing_docs)]
 #![deny(clippy::panic, clippy::unwrap_used, clippy::expect_used)]
@@ -23,8 +28,10 @@ pub mod attitude;
 pub mod config;
 pub mod control;
 pub mod estimation;
+pub mod frame_loop;
 pub mod guidance;
 pub mod ingest;
+pub mod math;
 pub mod model;
 pub mod nav;
 
@@ -81,17 +88,17 @@ impl FswOutputs {
     }
 }
 
-/// The flight software: configuration and all of its state.
+/// The flight software: its components and the state between ticks.
 #[derive(Debug, Clone)]
 pub struct Fsw {
-    config: FswConfig,
-    guidance: guidance::Guidance,
-    mode: FswMode,
     nav: nav::Navigator,
     atmosphere: estimation::AtmosphereEstimator,
+    guidance: guidance::Guidance,
     shaper: control::CommandShaper,
+    motors: control::MotorLoops,
+    attitude: attitude::AttitudeLaw,
+    mode: FswMode,
     seq: u32,
-    last_tick_time_us: Option<u64>,
     /// The last fsw tick's outputs (repeated, not sent, on attitude sub-ticks).
     last: FswOutputs,
     /// \[m\] r_CP of the on-board geometry, canopy body axes (eq. 9.1).
@@ -111,123 +118,137 @@ impl Fsw {
     #[inline(always)]
     pub fn from_valid(config: ValidConfig<'_>) -> Self {
         let config = config.get();
+        let model = model::OnboardModel::new(&config.vehicle);
         Self {
-            config: config.clone(),
-            guidance: guidance::Guidance::new(model::OnboardModel::new(&config.vehicle)),
-            mode: FswMode::Init,
-            nav: nav::Navigator::new(),
-            atmosphere: estimation::AtmosphereEstimator::with_checked_params(
+            nav: nav::Navigator::from_checked(&config.nav, config.nav_fix_timeout_s),
+            atmosphere: estimation::AtmosphereEstimator::from_checked(
                 &config.wind_estimation,
                 &config.wind_prediction,
                 &config.density,
             ),
-            shaper: control::CommandShaper::new(),
+            r_cp_canopy_body_m: model.r_cp_m().into(),
+            guidance: guidance::Guidance::from_checked(&config.guidance, model),
+            shaper: control::CommandShaper::from_checked(&config.motors),
+            motors: control::MotorLoops::from_checked(&config.motors),
+            attitude: attitude::AttitudeLaw::from_checked(&config.attitude),
+            mode: FswMode::Init,
             seq: 0,
-            last_tick_time_us: None,
             last: FswOutputs::default(),
-            r_cp_canopy_body_m: model::OnboardModel::new(&config.vehicle).r_cp_m().into(),
         }
     }
 
-    /// Back to the state right after [`Fsw::new`].
+    /// Back to the state right after [`Fsw::new`] (the configuration is kept).
     pub fn reset(&mut self) {
-        self.mode = FswMode::Init;
-        self.nav = nav::Navigator::new();
+        self.nav.reset();
         self.atmosphere.reset();
-        self.shaper = control::CommandShaper::new();
+        self.guidance.reset();
+        self.shaper.reset();
+        self.motors.reset();
+        self.attitude.reset();
+        self.mode = FswMode::Init;
         self.seq = 0;
-        self.last_tick_time_us = None;
         self.last = FswOutputs::default();
     }
 
-    /// The configuration in force.
-    #[must_use]
-    pub fn config(&self) -> &FswConfig {
-        &self.config
+    /// The header of the next message set (sequence number, time of validity).
+    fn next_header(&mut self, time_us: u64) -> Header {
+        let header = Header { seq: self.seq, time_us };
+        self.seq = self.seq.wrapping_add(1);
+        header
     }
 
-    /// One tick. First step: the navigation state is whatever the inputs carry (NaN
-    /// where nothing has arrived yet) and the mode leaves `Init` once a valid navigation
-    /// fix has been seen.
+    /// One tick, as the data flows: ingest (done: `inputs`) → navigate → estimate the
+    /// atmosphere → guide → shape and control → point the payload → publish. On an
+    /// attitude sub-tick (a time between fsw ticks) only the fast payload loop runs.
+    ///
+    /// First step: the navigation state is whatever the inputs carry (NaN where nothing
+    /// has arrived yet) and the mode leaves `Init` once a valid navigation fix has been seen.
     pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
         let time_us = inputs.tick.header.time_us;
         if !interfaces::rates::is_due(time_us, interfaces::rates::FSW_RATE_HZ) {
             return self.attitude_sub_tick(inputs);
         }
-        self.nav.step(inputs, &self.config.nav, self.config.nav_fix_timeout_s);
-        if self.mode == FswMode::Init && self.nav.has_fix() {
-            self.mode = match self.config.guidance.mode {
-                guidance::GuidanceMode::Ballistic => FswMode::Ballistic,
-                guidance::GuidanceMode::HeadingProfile => FswMode::HeadingProfile,
-                guidance::GuidanceMode::ConstantDeflection => FswMode::ConstantDeflection,
-                guidance::GuidanceMode::LateralTrackHold => FswMode::LateralTrackHold,
-                guidance::GuidanceMode::CrabTrackHold => FswMode::CrabTrackHold,
-            };
-        }
-        self.last_tick_time_us = Some(time_us);
-
-        let header = Header { seq: self.seq, time_us };
-        self.seq = self.seq.wrapping_add(1);
-
         let time_s = (time_us as f64 * 1e-6) as f32;
         let dt_s = interfaces::rates::FSW_DT_S as f32;
+
+        // Navigate.
+        let nav = self.nav.step(inputs);
+        if self.mode == FswMode::Init && nav.has_fix {
+            self.mode = self.guidance.params().mode.fsw_mode();
+        }
+        let header = self.next_header(time_us);
+
+        // Guide.
         let g = if self.mode == FswMode::Init {
-            self.guidance
-                .step(&guidance::GuidanceParams::default(), time_s, dt_s, None, None)
+            guidance::GuidanceOutput::NONE
         } else {
-            let e = self.nav.estimate();
-            let track = self.nav.has_fix().then_some((
-                [e.position_ned_m[0], e.position_ned_m[1]],
-                [e.velocity_ned_mps[0], e.velocity_ned_mps[1]],
-            ));
-            self.guidance.step(
-                &self.config.guidance,
+            let e = &nav.estimate;
+            self.guidance.step(&guidance::GuidanceInput {
                 time_s,
                 dt_s,
-                self.nav.model_state().as_ref(),
-                track,
-            )
+                state: nav.model_state.as_ref(),
+                track: nav.has_fix.then_some(guidance::TrackState {
+                    position_ne_m: [e.position_ned_m[0], e.position_ned_m[1]],
+                    velocity_ne_mps: [e.velocity_ned_mps[0], e.velocity_ned_mps[1]],
+                }),
+            })
         };
-        let delta_a_cmd_m = self.shaper.shape(&self.config.motors, g.delta_a_m, dt_s);
-        let motors = control::motor_voltages(&self.config.motors, delta_a_cmd_m, self.nav.pulley_angles_rad());
-        let actuator = ActuatorCommand {
-            header,
-            motor_voltage_v: motors.supply_voltage_v,
+
+        // Shape and control.
+        let delta_a_cmd_m = self.shaper.step(&control::ShaperInput {
+            delta_a_m: g.delta_a_m,
+            dt_s,
+        });
+        let motors = self.motors.step(&control::MotorLoopInput {
             delta_a_m: delta_a_cmd_m,
-            delta_s_m: 0.0,
-            valid: true,
-        };
-        let est = self.nav.estimate();
-        let telemetry = FswTelemetry {
-            header,
-            mode: self.mode,
-            position_ned_m: est.position_ned_m,
-            velocity_ned_mps: est.velocity_ned_mps,
-            heading_rad: est.heading_rad,
-            airspeed_mps: est.airspeed_mps,
-            delta_a_cmd_m,
-            delta_a_desired_m: g.delta_a_desired_m,
-            heading_cmd_rad: g.heading_cmd_rad,
-            yaw_rate_cmd_radps: g.yaw_rate_cmd_radps,
-            saturated: g.saturated,
-            line_deflection_desired_m: motors.line_deflection_desired_m,
-            messages_accepted: inputs.counters.accepted,
-            messages_rejected: inputs.counters.rejected,
-            nav_fix_stale_ticks: self.nav.stale_ticks(),
-        };
-        // The lever arm only where the wind is computed (a fix with air data, 10 Hz).
+            pulley_angle_rad: nav.pulley_angles_rad,
+        });
+
+        // Estimate the atmosphere. The lever arm only where the wind is computed (a fix
+        // with air data, 10 Hz).
         let wind_due = inputs.nav_fix.is_some() && inputs.air_data.is_some();
-        let lever_arm = (wind_due && self.config.wind_estimation.lever_arm_compensation)
-            .then(|| self.air_point_velocity_ned_mps())
-            .flatten();
-        let atmosphere = self.atmosphere.step(inputs, header, lever_arm);
-        let nav = self.nav_telemetry(header);
-        let payload_torque = self.payload_torque(header);
+        let atmosphere = self.atmosphere.step(&estimation::AtmosphereInput {
+            inputs,
+            header,
+            air_point_velocity_ned_mps: if wind_due {
+                self.air_point_velocity_ned_mps(nav.model_state.as_ref())
+            } else {
+                None
+            },
+        });
+
+        // Point the payload.
+        let payload_torque = self.payload_torque(header, &nav.payload);
+
+        // Publish.
+        let e = &nav.estimate;
         self.last = FswOutputs {
-            actuator,
+            actuator: ActuatorCommand {
+                header,
+                motor_voltage_v: motors.supply_voltage_v,
+                delta_a_m: delta_a_cmd_m,
+                delta_s_m: 0.0,
+                valid: true,
+            },
+            telemetry: FswTelemetry {
+                header,
+                mode: self.mode,
+                position_ned_m: e.position_ned_m,
+                velocity_ned_mps: e.velocity_ned_mps,
+                heading_rad: e.heading_rad,
+                airspeed_mps: e.airspeed_mps,
+                delta_a_cmd_m,
+                delta_a_desired_m: g.delta_a_desired_m,
+                heading_cmd_rad: g.heading_cmd_rad,
+                yaw_rate_cmd_radps: g.yaw_rate_cmd_radps,
+                saturated: g.saturated,
+                line_deflection_desired_m: motors.line_deflection_desired_m,
+                messages_accepted: inputs.counters.accepted,
+                messages_rejected: inputs.counters.rejected,
+                nav_fix_stale_ticks: nav.stale_ticks,
+            },
             payload_torque,
-            telemetry,
-            nav,
+            nav: self.nav_telemetry(header),
             atmosphere,
         };
         self.last
@@ -238,15 +259,14 @@ impl Fsw {
     /// attitude law answers with a new payload torque; nothing else runs. Without
     /// `fast_loop` the law keeps the last fsw tick's torque (the samples are still taken).
     fn attitude_sub_tick(&mut self, inputs: &FswInputs) -> FswOutputs {
-        let time_us = inputs.tick.header.time_us;
-        if let Some(g) = &inputs.gyro {
-            self.nav.push_payload_gyro(g, &self.config.nav);
-        }
-        let header = Header { seq: self.seq, time_us };
-        self.seq = self.seq.wrapping_add(1);
+        let payload = match &inputs.gyro {
+            Some(g) => self.nav.step_gyro(g),
+            None => self.nav.payload_attitude(),
+        };
+        let header = self.next_header(inputs.tick.header.time_us);
         let mut out = self.last;
-        out.payload_torque = if self.config.attitude.fast_loop {
-            self.payload_torque(header)
+        out.payload_torque = if self.attitude.params().fast_loop {
+            self.payload_torque(header, &payload)
         } else {
             PayloadTorqueCommand {
                 header,
@@ -258,40 +278,28 @@ impl Fsw {
 
     /// [m/s] velocity of the canopy mass centre P (the air-data point) relative to the joint
     /// C (the fix's point), NED: T_Pᵀ(ω_P × r_CP) from the navigation state's canopy attitude
-    /// and rates and the on-board geometry (eq. 9.1); `None` before the state is known.
-    fn air_point_velocity_ned_mps(&self) -> Option<[f32; 3]> {
-        let m = self.nav.model_state()?;
+    /// and rates and the on-board geometry (eq. 9.1); `None` before the state is known or
+    /// when compensation is off.
+    fn air_point_velocity_ned_mps(&self, state: Option<&model::ModelState>) -> Option<[f32; 3]> {
+        if !self.atmosphere.lever_arm_compensation() {
+            return None;
+        }
+        let m = state?;
         let omega = nalgebra::Vector3::from(m.omega_canopy_radps);
-        let v = model::rotation_g_to_body(&m.euler_canopy_rad).transpose() * omega.cross(&self.r_cp_canopy_body_m);
+        let v = math::rotation_g_to_body(&m.euler_canopy_rad).transpose() * omega.cross(&self.r_cp_canopy_body_m);
         let v = [v.x, v.y, v.z];
-        v.iter().all(|x| x.is_finite()).then_some(v)
+        math::all_finite(&v).then_some(v)
     }
 
-    /// The payload attitude law on the payload attitude estimate and the low-pass-filtered,
-    /// bias-compensated gyro rates; invalid (no torque) when the law is off or either is
-    /// unknown.
-    fn payload_torque(&self, header: Header) -> PayloadTorqueCommand {
-        let params = &self.config.attitude;
-        let (Some(euler), Some(rate)) = (self.nav.payload_euler_rad(), self.nav.payload_gyro_filtered_radps()) else {
-            return PayloadTorqueCommand {
-                header,
-                torque_payload_body_nm: [0.0; 3],
-                saturated: false,
-                valid: false,
-            };
-        };
-        let rate = match params.rate_input {
-            attitude::AttitudeRateInput::Filtered => rate,
-            attitude::AttitudeRateInput::Gyro => self.nav.payload_gyro_radps().unwrap_or(rate),
-        };
-        let bias = self.nav.gyro_bias_radps();
-        let rate = [rate[0] - bias[0], rate[1] - bias[1], rate[2] - bias[2]];
-        let out = attitude::payload_torque_command(params, euler, rate);
+    /// The payload attitude law's torque for this tick, as a bus message (invalid, no
+    /// torque, when the law is off or the payload attitude is not known yet).
+    fn payload_torque(&self, header: Header, payload: &nav::PayloadAttitudeEstimate) -> PayloadTorqueCommand {
+        let out = self.attitude.step(payload);
         PayloadTorqueCommand {
             header,
             torque_payload_body_nm: out.torque_payload_body_nm,
             saturated: out.saturated,
-            valid: out.valid && params.actuator != attitude::AttitudeActuator::None,
+            valid: out.valid,
         }
     }
 

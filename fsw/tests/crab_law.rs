@@ -1,8 +1,8 @@
-//! The crab law of `crab_track_hold` (`fsw::guidance::crab_heading_rad`): the track
+//! The crab law of `crab_track_hold` (`fsw::guidance::CrabLaw`): the track
 //! heading, plus the crab angle that cancels the cross wind, plus an intercept towards
 //! the track, bounded.
 
-use fsw::guidance::{crab_heading_rad, GuidanceParams};
+use fsw::guidance::{CrabInput, CrabLaw, CrabParams, GuidanceParams, TrackState};
 use fsw::model::ModelState;
 
 /// Level canopy heading `psi_deg`, flying 20 m/s through the air along its body x axis.
@@ -23,6 +23,18 @@ fn ground_velocity(x: &ModelState, wind_ne: [f32; 2]) -> [f32; 2] {
     let psi = x.euler_canopy_rad[2];
     let v = x.air_velocity_canopy_body_mps[0];
     [v * psi.cos() + wind_ne[0], v * psi.sin() + wind_ne[1]]
+}
+
+/// \[rad\] the crab law's heading command for `p` at state `x`, position and velocity of C.
+fn crab_heading_rad(p: &GuidanceParams, x: &ModelState, pos: [f32; 2], vel: [f32; 2]) -> f32 {
+    let law = CrabLaw::new(&CrabParams::from_guidance(p)).expect("valid crab parameters");
+    law.step(&CrabInput {
+        state: x,
+        track: TrackState {
+            position_ne_m: pos,
+            velocity_ne_mps: vel,
+        },
+    })
 }
 
 fn params(track_heading_deg: f32) -> GuidanceParams {

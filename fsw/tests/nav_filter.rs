@@ -8,7 +8,7 @@
 //! 0.2 m/s / 1° at 50 Hz, gyro eq. 12.23–12.24) from a small deterministic PRNG.
 
 use fsw::nav::{NavMode, NavParams, Navigator};
-use fsw::{FswConfig, FswInputs};
+use fsw::FswInputs;
 use interfaces::{AirData, AttitudeSample, GyroSample, Header, MotorTelemetry, NavFix, TickSync};
 
 const DT_US: u64 = interfaces::rates::FSW_DT_US;
@@ -273,7 +273,7 @@ fn run(seed: u64, params: &NavParams) -> RunStats {
 fn run_with(seed: u64, params: &NavParams, random_accel: bool) -> RunStats {
     let mut rng = Rng::new(seed);
     let mut extra = random_accel.then(|| RandomAccel::new(seed, params));
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(params, 0.5).unwrap();
     let mut truth = TruthGen::new(0.0, !random_accel);
     let mut s = RunStats {
         nees: Vec::new(),
@@ -295,7 +295,7 @@ fn run_with(seed: u64, params: &NavParams, random_accel: bool) -> RunStats {
             }
         }
         let inputs = noisy_inputs(k, &tr, &mut rng);
-        nav.step(&inputs, params, 0.5);
+        nav.step(&inputs);
         if let Some(fix) = &inputs.nav_fix {
             for i in 0..3 {
                 s.fix_pos_err2 += (f64::from(fix.position_ned_m[i]) - tr.pos[i]).powi(2);
@@ -430,12 +430,12 @@ fn only_gyro(k: u64, omega: [f32; 3]) -> FswInputs {
 #[test]
 fn gyro_low_pass_has_the_thesis_time_constant() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
-    nav.step(&only_gyro(0, [0.0; 3]), &p, 0.5);
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
+    nav.step(&only_gyro(0, [0.0; 3]));
     let u = 0.1f32;
     let a = (-std::f64::consts::TAU * 10.0 * DT).exp();
     for k in 1..=20u64 {
-        nav.step(&only_gyro(k, [u, -u, 2.0 * u]), &p, 0.5);
+        nav.step(&only_gyro(k, [u, -u, 2.0 * u]));
         let y = nav.payload_gyro_filtered_radps().unwrap();
         let expected = f64::from(u) * (1.0 - a.powi(k as i32));
         assert!(
@@ -459,7 +459,7 @@ fn gyro_low_pass_has_the_thesis_time_constant() {
 #[test]
 fn gyro_low_pass_dc_gain_carries_the_scale_factor() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(7);
     let omega = [0.2, -0.1, 0.05];
     let (chi, b0) = (0.005, (1.0f64 / 3600.0).to_radians());
@@ -474,7 +474,7 @@ fn gyro_low_pass_dc_gain_carries_the_scale_factor() {
             m[i] = ((1.0 + chi) * omega[i] + 0.5 * (bias[i] + next) + white * rng.normal()) as f32;
             bias[i] = next;
         }
-        nav.step(&only_gyro(k, m), &p, 0.5);
+        nav.step(&only_gyro(k, m));
         if k >= 200 {
             let y = nav.payload_gyro_filtered_radps().unwrap();
             for i in 0..3 {
@@ -498,7 +498,7 @@ fn payload_attitude_fuses_gyro_and_angles_and_estimates_the_bias() {
         gyro_bias_initial_sigma_dph: 100.0,
         ..NavParams::default()
     };
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(11);
     let bias = (50.0f64 / 3600.0).to_radians();
     let (mut err2, mut n) = (0.0, 0);
@@ -534,7 +534,7 @@ fn payload_attitude_fuses_gyro_and_angles_and_estimates_the_bias() {
             tick: tick(k),
             ..FswInputs::default()
         };
-        nav.step(&inputs, &p, 0.5);
+        nav.step(&inputs);
         if k > 10_000 {
             let est = nav.payload_euler_rad().unwrap();
             for (a, b) in est.iter().zip([phi, theta, psi].iter()) {
@@ -566,16 +566,14 @@ fn payload_attitude_fuses_gyro_and_angles_and_estimates_the_bias() {
     }
 }
 
-/// Pass-through: the estimate and the model state are the latest samples, bit for bit,
-/// and the compatibility `update(inputs, &FswConfig)` is the pass-through step.
+/// Pass-through: the estimate and the model state are the latest samples, bit for bit.
 #[test]
 fn pass_through_mode_equals_the_measurements_exactly() {
     let p = NavParams {
         mode: NavMode::PassThrough,
         ..NavParams::default()
     };
-    let mut nav = Navigator::new();
-    let mut compat = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(3);
     let mut truth = TruthGen::new(3.0, true);
     let (mut last_fix, mut last_att, mut last_air) = (None, None, None);
@@ -589,16 +587,14 @@ fn pass_through_mode_equals_the_measurements_exactly() {
             valid: true,
             ..MotorTelemetry::default()
         });
-        nav.step(&inputs, &p, 0.5);
-        compat.update(&inputs, &FswConfig::default());
-        assert_eq!(format!("{nav:?}"), format!("{compat:?}"), "tick {k}");
+        nav.step(&inputs);
         if let Some(f) = inputs.nav_fix {
             last_fix = Some(f);
         }
         if let Some(a) = inputs.attitude {
             psi_cont = match last_att {
                 Some(AttitudeSample { euler_canopy_rad, .. }) => {
-                    psi_cont + fsw::guidance::wrap_pi(a.euler_canopy_rad[2] - euler_canopy_rad[2])
+                    psi_cont + fsw::math::wrap_pi(a.euler_canopy_rad[2] - euler_canopy_rad[2])
                 }
                 None => a.euler_canopy_rad[2],
             };
@@ -638,11 +634,11 @@ fn pass_through_mode_equals_the_measurements_exactly() {
 #[test]
 fn first_fix_initialises_the_filter_exactly_and_rates_pass_without_lag() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(9);
     let truth = TruthGen::new(0.0, true);
     let inputs = noisy_inputs(0, &truth.state(), &mut rng);
-    nav.step(&inputs, &p, 0.5);
+    nav.step(&inputs);
     let f = inputs.nav_fix.unwrap();
     assert_eq!(nav.estimate().position_ned_m, f.position_ned_m);
     assert_eq!(nav.estimate().velocity_ned_mps, f.velocity_ned_mps);
@@ -665,7 +661,7 @@ fn first_fix_initialises_the_filter_exactly_and_rates_pass_without_lag() {
 #[test]
 fn stale_fix_is_bridged_by_prediction_and_counted() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(21);
     let mut truth = TruthGen::new(0.0, false);
     let mut prev_sigma = 0.0;
@@ -675,7 +671,7 @@ fn stale_fix_is_bridged_by_prediction_and_counted() {
         if (2000..2500).contains(&k) {
             inputs.nav_fix = None;
         }
-        nav.step(&inputs, &p, 0.5);
+        nav.step(&inputs);
         let sigma = nav.position_sigma_m()[0];
         let err = (f64::from(nav.estimate().position_ned_m[0]) - tr.pos[0]).abs();
         if (2000..2500).contains(&k) {
@@ -709,8 +705,8 @@ fn stale_fix_is_bridged_by_prediction_and_counted() {
 #[test]
 fn non_finite_samples_are_rejected_and_the_state_kept() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
-    let mut twin = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
+    let mut twin = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(5);
     let mut truth = TruthGen::new(0.0, true);
     for k in 0..400u64 {
@@ -743,8 +739,8 @@ fn non_finite_samples_are_rejected_and_the_state_kept() {
             }
             _ => {}
         }
-        nav.step(&bad, &p, 0.5);
-        twin.step(&clean, &p, 0.5);
+        nav.step(&bad);
+        twin.step(&clean);
         assert_eq!(
             format!("{:?}", nav.estimate()),
             format!("{:?}", twin.estimate()),
@@ -785,7 +781,7 @@ fn non_finite_samples_are_rejected_and_the_state_kept() {
 #[test]
 fn air_data_is_low_passed_with_the_stated_noise_reduction() {
     let p = NavParams::default();
-    let mut nav = Navigator::new();
+    let mut nav = Navigator::new(&p, 0.5).unwrap();
     let mut rng = Rng::new(17);
     let (mut s2, mut n) = (0.0, 0);
     for k in 0..20_000u64 {
@@ -799,7 +795,7 @@ fn air_data_is_low_passed_with_the_stated_noise_reduction() {
             tick: tick(k),
             ..FswInputs::default()
         };
-        nav.step(&inputs, &p, 0.5);
+        nav.step(&inputs);
         if k > 1000 && k.is_multiple_of(AIR_EVERY) {
             s2 += (f64::from(nav.air_data().unwrap()[0]) - 7.0).powi(2);
             n += 1;

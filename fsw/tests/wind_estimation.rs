@@ -65,7 +65,7 @@ fn constant_wind_is_recovered_exactly_without_noise() {
     for k in 0..400 {
         let chi = k as f32 * 0.05 - 3.0;
         let gamma = -0.3 - 0.1 * (k as f32 * 0.01).sin();
-        let e = est.update(&truth(wind, 12.0 + 0.01 * k as f32, gamma, chi), 0.1);
+        let e = est.step(&truth(wind, 12.0 + 0.01 * k as f32, gamma, chi), 0.1);
         assert!(e.valid, "step {k}");
         for i in 0..3 {
             assert!((e.wind_raw_ned_mps[i] - wind[i]).abs() < 1e-4, "step {k} raw axis {i}");
@@ -82,12 +82,12 @@ fn lowpass_step_response_has_time_constant_one_over_two_pi_fc() {
     let p = WindEstimatorParams::default();
     let mut est = WindEstimator::new(&p).unwrap();
     let (va, g, c) = (10.0, -0.4, 0.7);
-    est.update(&truth([0.0; 3], va, g, c), 0.0);
+    est.step(&truth([0.0; 3], va, g, c), 0.0);
     let dt = 0.1f32;
     let tau = 1.0 / (core::f32::consts::TAU * p.cutoff_hz); // 1.5915 s
     let mut t63 = None;
     for k in 1..=100 {
-        let e = est.update(&truth([1.0, 0.0, 0.0], va, g, c), dt);
+        let e = est.step(&truth([1.0, 0.0, 0.0], va, g, c), dt);
         let t = k as f32 * dt;
         // Exact discretisation: the samples lie on 1 − exp(−t/τ).
         let exact = 1.0 - (-t / tau).exp();
@@ -104,15 +104,15 @@ fn lowpass_step_response_has_time_constant_one_over_two_pi_fc() {
     // Rejected steps' dt is carried over to the next accepted one.
     let mut a = WindEstimator::new(&p).unwrap();
     let mut b = WindEstimator::new(&p).unwrap();
-    a.update(&truth([0.0; 3], va, g, c), 0.0);
-    b.update(&truth([0.0; 3], va, g, c), 0.0);
+    a.step(&truth([0.0; 3], va, g, c), 0.0);
+    b.step(&truth([0.0; 3], va, g, c), 0.0);
     let bad = WindMeasurement {
         airspeed_mps: f32::NAN,
         ..truth([1.0, 0.0, 0.0], va, g, c)
     };
-    assert!(!a.update(&bad, 0.5).valid);
-    let ea = a.update(&truth([1.0, 0.0, 0.0], va, g, c), 0.5);
-    let eb = b.update(&truth([1.0, 0.0, 0.0], va, g, c), 1.0);
+    assert!(!a.step(&bad, 0.5).valid);
+    let ea = a.step(&truth([1.0, 0.0, 0.0], va, g, c), 0.5);
+    let eb = b.step(&truth([1.0, 0.0, 0.0], va, g, c), 1.0);
     assert!((ea.wind_filtered_ned_mps[0] - eb.wind_filtered_ned_mps[0]).abs() < 1e-6);
 }
 
@@ -126,7 +126,7 @@ fn monte_carlo(va: f32, gamma: f32, chi: f32, runs: usize, seed: u64) -> ([f64; 
     let mut mean_norm = 0.0;
     for _ in 0..runs {
         let mut est = WindEstimator::new(&p).unwrap();
-        let e = est.update(&noisy(&m, &p, &mut rng), 0.0);
+        let e = est.step(&noisy(&m, &p, &mut rng), 0.0);
         let mut n2 = 0.0;
         for i in 0..3 {
             let d = f64::from(e.wind_raw_ned_mps[i] - wind[i]);
@@ -149,7 +149,7 @@ fn predicted_error_matches_monte_carlo_within_5_percent() {
         let (g, c) = (gamma_deg.to_radians(), chi_deg.to_radians());
         let (rms, total, mean_norm) = monte_carlo(va, g, c, 40_000, seed);
         let mut est = WindEstimator::new(&p).unwrap();
-        let e = est.update(&truth([0.0; 3], va, g, c), 0.0);
+        let e = est.step(&truth([0.0; 3], va, g, c), 0.0);
         for i in 0..3 {
             let s = f64::from(e.predicted_error_sigma_ned_mps[i]);
             assert!(
@@ -181,10 +181,10 @@ fn filtered_error_matches_monte_carlo_within_5_percent() {
     let mut predicted = None;
     for _ in 0..runs {
         let mut est = WindEstimator::new(&p).unwrap();
-        let mut e = est.update(&noisy(&m, &p, &mut rng), 0.0);
+        let mut e = est.step(&noisy(&m, &p, &mut rng), 0.0);
         // 20 s at the 10 Hz fix rate: ~12 time constants, stationary.
         for _ in 0..200 {
-            e = est.update(&noisy(&m, &p, &mut rng), 0.1);
+            e = est.step(&noisy(&m, &p, &mut rng), 0.1);
         }
         for i in 0..3 {
             let d = f64::from(e.wind_filtered_ned_mps[i] - wind[i]);
@@ -248,7 +248,7 @@ fn fly(
         let va = descent_rate_mps(h) / (-gamma).sin();
         let w = logistic_wind_mps(profile.0, profile.1, profile.2, h as f32);
         let m = truth([w * ct, w * st, 0.0], va as f32, gamma as f32, 0.0);
-        let e = est.update(&noisy(&m, &p, &mut rng), if k == 0 { 0.0 } else { dt as f32 });
+        let e = est.step(&noisy(&m, &p, &mut rng), if k == 0 { 0.0 } else { dt as f32 });
         assert!(e.valid);
         assert!(pred.push(
             h as f32,

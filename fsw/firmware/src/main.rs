@@ -12,10 +12,10 @@
 //! The `FSWP` form exists for the host's tests (sil/tests/pil.rs): it proves that a panic
 //! of the firmware reaches the host as a clear error with the log kept.
 //!
-//! The configuration comes first, once; then the frames, in any chunking. Each frame is
-//! handled as the SIL's `FswSide` does (sil/src/run.rs): split, decode, push into the
-//! `InputAssembler`, and at every `TickSync` step the fsw and write the frames of
-//! `FswOutputs::bus_messages()` to standard output (`SYS_WRITE`), one write per tick,
+//! The configuration comes first, once; then the frames, in any chunking. They go through
+//! the same `fsw::frame_loop::FrameLoop` as in the SIL: split, decode, push into the
+//! `InputAssembler`, and at every `TickSync` step the fsw; the frames of
+//! `FswOutputs::bus_messages()` go to standard output (`SYS_WRITE`), one write per tick,
 //! followed by one more `0x00`: an empty frame, which no wire frame can be, ends the
 //! tick's reply (the host, `sil/src/pil.rs`, reads up to it). A frame that does not split
 //! or decode counts as rejected (`InputAssembler::reject_frame`).
@@ -37,8 +37,10 @@ use core::mem::MaybeUninit;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio, nr, syscall};
 use crc::{Crc, CRC_32_ISO_HDLC};
-use fsw::{Fsw, FswConfig, InputAssembler};
-use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
+use fsw::frame_loop::{FrameLoop, ReplySink};
+use fsw::{Fsw, FswConfig, FswInputs};
+use interfaces::wire::{self, MAX_FRAME_LEN};
+use interfaces::BusMessage;
 
 /// Magic of the configuration preamble.
 const CONFIG_MAGIC: [u8; 4] = *b"FSWC";
@@ -242,8 +244,7 @@ fn stack_peak_bytes() -> usize {
 /// The fsw state and the link buffers, all statics.
 struct State {
     fsw: &'static mut Fsw,
-    assembler: &'static mut InputAssembler,
-    splitter: &'static mut FrameSplitter,
+    frames: &'static mut FrameLoop,
     rx: &'static mut [u8; RX_CHUNK],
     tx: &'static mut [u8; TX_LEN],
     /// Fault injection: panic once this many ticks have been stepped.
@@ -272,9 +273,7 @@ fn start_up(host: Host) -> State {
     };
     let fsw = fsw_slot.write(Fsw::from_valid(valid));
     drop(config);
-    let state = cortex_m::singleton!(: (InputAssembler, FrameSplitter) =
-        (InputAssembler::new(), FrameSplitter::new()));
-    let Some((assembler, splitter)) = state else {
+    let Some(frames) = cortex_m::singleton!(: FrameLoop = FrameLoop::new()) else {
         fatal(format_args!("singleton"))
     };
     let bufs = cortex_m::singleton!(: ([u8; RX_CHUNK], [u8; TX_LEN]) =
@@ -284,8 +283,7 @@ fn start_up(host: Host) -> State {
     };
     State {
         fsw,
-        assembler,
-        splitter,
+        frames,
         rx,
         tx,
         panic_after,
@@ -298,60 +296,79 @@ struct RunEnd {
     rejected: u64,
 }
 
-/// The lockstep loop, exactly as the SIL's `FswSide::handle`: until the end of the input.
+/// Where a tick's reply goes: its frames encoded into the transmit buffer, written to the
+/// host at the end of the reply with the end-of-reply `0x00`; the step between the
+/// markers the instruction counter looks for (`pil_step_begin` / `pil_step_end`).
+struct HostReply<'a> {
+    host: Host,
+    tx: &'a mut [u8; TX_LEN],
+    len: usize,
+    panic_after: Option<u64>,
+}
+
+impl ReplySink for HostReply<'_> {
+    /// Every error here is fatal (`fatal` does not return): nothing to hand back.
+    type Error = core::convert::Infallible;
+
+    fn before_step(&mut self, _inputs: &FswInputs, ticks_before: u64) {
+        if self.panic_after == Some(ticks_before) {
+            panic!("fault injection: the host asked for a panic after {ticks_before} ticks");
+        }
+        pil_step_begin();
+    }
+
+    fn after_step(&mut self) {
+        pil_step_end();
+    }
+
+    fn message(&mut self, msg: &BusMessage) -> Result<(), Self::Error> {
+        let Some(dst) = self.tx.get_mut(self.len..) else {
+            fatal(format_args!("tx buffer"))
+        };
+        match wire::encode(msg, dst) {
+            Ok(f) => self.len += f.len(),
+            Err(e) => fatal(format_args!("cannot encode a reply: {e}")),
+        }
+        Ok(())
+    }
+
+    fn end_of_reply(&mut self) -> Result<(), Self::Error> {
+        // End of the tick's reply: an empty frame.
+        let Some(end) = self.tx.get_mut(self.len) else {
+            fatal(format_args!("tx buffer"))
+        };
+        *end = 0;
+        self.host.write_all(self.tx.get(..self.len + 1).unwrap_or_default());
+        self.len = 0;
+        Ok(())
+    }
+}
+
+/// The lockstep loop, the SIL's own ([`fsw::frame_loop::FrameLoop`]): until the end of the input.
 #[inline(never)]
 fn run(host: Host, s: State) -> RunEnd {
     let State {
         fsw,
-        assembler,
-        splitter,
+        frames,
         rx,
         tx,
         panic_after,
     } = s;
-    let mut end = RunEnd { ticks: 0, rejected: 0 };
+    let mut reply = HostReply {
+        host,
+        tx,
+        len: 0,
+        panic_after,
+    };
     loop {
         let n = host.read(rx);
         if n == 0 {
-            return end;
+            return RunEnd {
+                ticks: frames.ticks(),
+                rejected: frames.frames_rejected(),
+            };
         }
-        let mut frames = splitter.push(rx.get(..n).unwrap_or_default());
-        while let Some(item) = frames.next_frame() {
-            let Ok(frame) = item else {
-                assembler.reject_frame();
-                end.rejected += 1;
-                continue;
-            };
-            let Ok(msg) = wire::decode(frame) else {
-                assembler.reject_frame();
-                end.rejected += 1;
-                continue;
-            };
-            let Some(inputs) = assembler.push(&msg) else { continue };
-            if panic_after == Some(end.ticks) {
-                panic!("fault injection: the host asked for a panic after {} ticks", end.ticks);
-            }
-            pil_step_begin();
-            let out = fsw.step(&inputs);
-            pil_step_end();
-            end.ticks += 1;
-            let mut len = 0;
-            for m in out.bus_messages().iter().flatten() {
-                let Some(dst) = tx.get_mut(len..) else {
-                    fatal(format_args!("tx buffer"))
-                };
-                match wire::encode(m, dst) {
-                    Ok(f) => len += f.len(),
-                    Err(e) => fatal(format_args!("cannot encode a reply: {e}")),
-                }
-            }
-            // End of the tick's reply: an empty frame.
-            let Some(end) = tx.get_mut(len) else {
-                fatal(format_args!("tx buffer"))
-            };
-            *end = 0;
-            host.write_all(tx.get(..len + 1).unwrap_or_default());
-        }
+        let Ok(()) = frames.push_bytes(fsw, rx.get(..n).unwrap_or_default(), &mut reply);
     }
 }
 

@@ -38,7 +38,7 @@
 //! On the synthetic descent in the tests the fit brings the mean error over 100–1000 s
 //! from about 4 % (N = 3) to about 0.6 %.
 //!
-//! **First step and timing.** Call [`DensityEkf::update`] every fsw tick with the latest
+//! **First step and timing.** Call [`DensityEkf::step`] every fsw tick with the latest
 //! air data; a sample whose time of validity is not newer than the last one used changes
 //! nothing (the 100 Hz tick sees each 50 Hz sample twice). Until N samples have filled the
 //! window no correction is made and the estimate is x(0) = 0 (Table 13.2). A gap longer than
@@ -56,7 +56,7 @@ use crate::config::{check, ConfigError};
 pub const MAX_WINDOW_SAMPLES: usize = 128;
 
 /// Parameters of the density filter. Defaults: thesis Table 13.2 and the 3-DOF vehicle of §5.1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DensityEkfParams {
     /// \[kg\] system mass m of 13.47 (payload 200 + canopy 0.45·3.14). Default 201.413, range (0, 10000].
@@ -216,6 +216,7 @@ struct Sample {
 /// The density EKF and its airspeed history.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DensityEkf {
+    params: DensityEkfParams,
     window: [Sample; MAX_WINDOW_SAMPLES],
     /// Next slot to write.
     head: usize,
@@ -239,14 +240,15 @@ impl DensityEkf {
     /// A filter at its initial conditions (Table 13.2: x = x(0), P = P(0)).
     pub fn new(params: &DensityEkfParams) -> Result<Self, ConfigError> {
         params.validate()?;
-        Ok(Self::initial(params))
+        Ok(Self::from_checked(params))
     }
 
     /// [`DensityEkf::new`] for parameters already checked (part of a validated
     /// [`crate::FswConfig`]): the filter at its initial conditions.
     #[inline(always)]
-    pub(crate) fn initial(params: &DensityEkfParams) -> Self {
+    pub(crate) fn from_checked(params: &DensityEkfParams) -> Self {
         Self {
+            params: *params,
             window: [Sample::default(); MAX_WINDOW_SAMPLES],
             head: 0,
             len: 0,
@@ -263,13 +265,21 @@ impl DensityEkf {
     }
 
     /// Back to the state right after [`DensityEkf::new`].
-    pub fn reset(&mut self, params: &DensityEkfParams) {
-        *self = Self::initial(params);
+    pub fn reset(&mut self) {
+        let params = self.params;
+        *self = Self::from_checked(&params);
+    }
+
+    /// The parameters in force.
+    #[must_use]
+    pub fn params(&self) -> &DensityEkfParams {
+        &self.params
     }
 
     /// The current estimate, without a new sample.
     #[must_use]
-    pub fn telemetry(&self, params: &DensityEkfParams) -> DensityEstimate {
+    pub fn telemetry(&self) -> DensityEstimate {
+        let params = &self.params;
         let grow = libm::expf(self.a_c * self.output_lag_s);
         DensityEstimate {
             time_us: self.last_sample_us.unwrap_or(0),
@@ -282,8 +292,9 @@ impl DensityEkf {
     }
 
     /// Feed one air-data sample (the latest one; repeats and invalid samples change nothing)
-    /// and return the estimate. `params` must be the ones given to [`DensityEkf::new`].
-    pub fn update(&mut self, params: &DensityEkfParams, m: &DensityMeasurement) -> DensityEstimate {
+    /// and return the estimate.
+    pub fn step(&mut self, m: &DensityMeasurement) -> DensityEstimate {
+        let params = self.params;
         let usable = m.valid
             && m.airspeed_mps.is_finite()
             && m.airspeed_mps > 0.0
@@ -291,7 +302,7 @@ impl DensityEkf {
             && m.flight_path_angle_rad.abs() < core::f32::consts::FRAC_PI_2;
         let newer = self.last_sample_us.is_none_or(|t| m.time_us > t);
         if !(usable && newer) {
-            return self.telemetry(params);
+            return self.telemetry();
         }
         if let Some(t) = self.last_sample_us {
             if (m.time_us - t) as f32 * 1e-6 > params.max_sample_gap_s {
@@ -307,12 +318,12 @@ impl DensityEkf {
         let n = usize::from(params.derivative_window_samples).clamp(3, MAX_WINDOW_SAMPLES);
         if self.len >= n {
             if let Some(fit) = self.fit(n, m.time_us) {
-                self.correct(params, &fit, m.time_us);
+                self.correct(&params, &fit, m.time_us);
             }
         } else if let Some(ts) = self.state_time_us {
             self.output_lag_s = (m.time_us as i64 - ts) as f32 * 1e-6;
         }
-        self.telemetry(params)
+        self.telemetry()
     }
 
     fn push(&mut self, s: Sample) {
@@ -511,7 +522,7 @@ mod tests {
                     valid: true,
                 };
             }
-            let est = ekf.update(params, &meas);
+            let est = ekf.step(&meas);
             if est.valid && valid_from.is_nan() {
                 valid_from = t;
             }
@@ -646,11 +657,11 @@ mod tests {
             flight_path_angle_rad: -0.4,
             valid: true,
         };
-        let e = ekf.update(&p, &m);
+        let e = ekf.step(&m);
         assert_eq!(e.density_kg_m3, 0.0);
         assert!(!e.valid);
         let before = ekf.clone();
-        assert_eq!(dbg(&ekf.update(&p, &m)), dbg(&e));
+        assert_eq!(dbg(&ekf.step(&m)), dbg(&e));
         assert_eq!(dbg(&ekf), dbg(&before));
     }
 
@@ -668,7 +679,7 @@ mod tests {
                 flight_path_angle_rad: -0.4,
                 valid: true,
             };
-            ekf.update(&p, &m);
+            ekf.step(&m);
         }
         let before = ekf.clone();
         for (va, g, ok) in [
@@ -685,7 +696,7 @@ mod tests {
                 flight_path_angle_rad: g,
                 valid: ok,
             };
-            let e = ekf.update(&p, &m);
+            let e = ekf.step(&m);
             assert!(e.density_kg_m3.is_finite());
             assert_eq!(dbg(&ekf), dbg(&before));
         }
@@ -703,10 +714,10 @@ mod tests {
                 flight_path_angle_rad: -0.44,
                 valid: true,
             };
-            ekf.update(&p, &m);
+            ekf.step(&m);
         }
-        assert!(ekf.telemetry(&p).density_kg_m3 > 0.0);
-        ekf.reset(&p);
+        assert!(ekf.telemetry().density_kg_m3 > 0.0);
+        ekf.reset();
         assert_eq!(dbg(&ekf), dbg(&fresh));
     }
 
@@ -720,7 +731,7 @@ mod tests {
         let mut ekf = DensityEkf::new(&p).unwrap_or_else(|_| unreachable!());
         let (va, g) = (12.0f32, -0.44f32);
         let rho = 2.0 * p.mass_kg * p.gravity_mps2 * -libm::sinf(g) / (va * va * p.canopy_area_m2 * p.drag_coefficient);
-        let mut e = ekf.telemetry(&p);
+        let mut e = ekf.telemetry();
         for k in 1..=50_000u64 {
             let m = DensityMeasurement {
                 time_us: k * 20_000,
@@ -728,7 +739,7 @@ mod tests {
                 flight_path_angle_rad: g,
                 valid: true,
             };
-            e = ekf.update(&p, &m);
+            e = ekf.step(&m);
         }
         assert!(e.valid);
         assert!(
@@ -746,7 +757,7 @@ mod tests {
         let mut ekf = DensityEkf::new(&p).unwrap_or_else(|_| unreachable!());
         let mut k = 0u64;
         let mut feed = |ekf: &mut DensityEkf, n: u64, start: u64| {
-            let mut last = ekf.telemetry(&p);
+            let mut last = ekf.telemetry();
             for i in 0..n {
                 k = start + i;
                 let m = DensityMeasurement {
@@ -755,7 +766,7 @@ mod tests {
                     flight_path_angle_rad: -0.44,
                     valid: true,
                 };
-                last = ekf.update(&p, &m);
+                last = ekf.step(&m);
             }
             last
         };

@@ -118,7 +118,7 @@ pub struct WindMeasurement {
     pub heading_angle_rad: f32,
 }
 
-/// Output of one [`WindEstimator::update`]. When `valid` is false every number is NaN.
+/// Output of one [`WindEstimator::step`]. When `valid` is false every number is NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WindEstimate {
     /// [m/s] NED wind from this step's measurements alone (13.22–13.24). Invalid: NaN.
@@ -280,7 +280,7 @@ impl WindEstimator {
         &self.params
     }
 
-    /// Output of the last [`WindEstimator::update`] ([`WindEstimate::INVALID`] before any).
+    /// Output of the last [`WindEstimator::step`] ([`WindEstimate::INVALID`] before any).
     #[must_use]
     pub fn telemetry(&self) -> WindEstimate {
         self.last
@@ -300,7 +300,7 @@ impl WindEstimator {
 
     /// One step: direct wind (13.2), low-pass (13.35), predicted errors (13.5–13.14).
     /// `dt_s` \[s\] is the time since the previous call (≥ 0).
-    pub fn update(&mut self, m: &WindMeasurement, dt_s: f32) -> WindEstimate {
+    pub fn step(&mut self, m: &WindMeasurement, dt_s: f32) -> WindEstimate {
         let dt_ok = dt_s.is_finite() && dt_s >= 0.0;
         let inputs_ok = m.ground_velocity_ned_mps.iter().all(|v| v.is_finite())
             && m.airspeed_mps.is_finite()
@@ -456,7 +456,7 @@ mod tests {
     #[test]
     fn first_step_seeds_filter_with_raw_wind() {
         let mut w = WindEstimator::new(&WindEstimatorParams::default()).unwrap();
-        let est = w.update(&meas([13.0, 4.0, 6.0], 10.0, -0.5, 0.3), 123.0);
+        let est = w.step(&meas([13.0, 4.0, 6.0], 10.0, -0.5, 0.3), 123.0);
         assert!(est.valid);
         assert_eq!(est.wind_raw_ned_mps, est.wind_filtered_ned_mps);
         assert_eq!(est.predicted_error_sigma_ned_mps, est.filtered_error_sigma_ned_mps);
@@ -466,19 +466,19 @@ mod tests {
     fn invalid_input_is_flagged_counted_and_keeps_state() {
         let mut w = WindEstimator::new(&WindEstimatorParams::default()).unwrap();
         let good = meas([13.0, 4.0, 6.0], 10.0, -0.5, 0.3);
-        let e0 = w.update(&good, 0.0);
+        let e0 = w.step(&good, 0.0);
         for bad in [
             meas([f32::NAN, 4.0, 6.0], 10.0, -0.5, 0.3),
             meas([13.0, 4.0, 6.0], -1.0, -0.5, 0.3),
             meas([13.0, 4.0, 6.0], 10.0, 2.0, 0.3),
             meas([13.0, 4.0, 6.0], 10.0, -0.5, f32::INFINITY),
         ] {
-            let e = w.update(&bad, 0.1);
+            let e = w.step(&bad, 0.1);
             assert!(!e.valid);
             assert!(e.wind_filtered_ned_mps[0].is_nan() && e.predicted_error_mps.is_nan());
         }
-        assert!(!w.update(&good, f32::NAN).valid);
-        assert!(!w.update(&good, -0.1).valid);
+        assert!(!w.step(&good, f32::NAN).valid);
+        assert!(!w.step(&good, -0.1).valid);
         assert_eq!(w.rejected_count(), 6);
         assert_eq!(w.filtered_wind_ned_mps(), Some(e0.wind_filtered_ned_mps));
         w.reset();

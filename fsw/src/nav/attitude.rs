@@ -2,31 +2,16 @@
 //! payload Euler angles + gyro bias from the payload gyro and the attitude sample, and
 //! the first-order low-pass filters (gyro, thesis eq. 12.25; air data; optional rates).
 //!
-//! Euler angles are [φ, θ, ψ], 3-2-1 (yaw ψ, then pitch θ, then roll φ), G → body,
-//! passive; body rates ω = [p, q, r] map to Euler rates by
-//! E(φ, θ) = [[1, sφ tθ, cφ tθ], [0, cφ, −sφ], [0, sφ/cθ, cφ/cθ]]. ψ is carried
+//! Euler angles and body rates follow the convention of [`crate::math`] (3-2-1, G → body,
+//! passive; Euler rates by [`euler_rate_matrix`]). ψ is carried
 //! unwrapped (continuous since the first sample); φ is kept in (−π, π].
 
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
 
-use crate::guidance::wrap_pi;
+use crate::math::{all_finite as finite, euler_rate_matrix, wrap_pi, MIN_COS_THETA};
 
-/// |cos θ| below which the Euler kinematics are not propagated (gimbal lock).
-const MIN_COS_THETA: f32 = 1.0e-3;
 /// \[s\] Longest interval propagated in one step (a longer gap only grows the variance).
 const MAX_PROPAGATION_S: f32 = 1.0;
-
-/// Euler-rate matrix E(φ, θ) (body rates → Euler rates); `None` near θ = ±90°.
-#[must_use]
-pub fn euler_rate_matrix(euler_rad: &[f32; 3]) -> Option<Matrix3<f32>> {
-    let (sp, cp) = libm::sincosf(euler_rad[0]);
-    let (st, ct) = libm::sincosf(euler_rad[1]);
-    if ct.abs() < MIN_COS_THETA {
-        return None;
-    }
-    let tt = st / ct;
-    Some(Matrix3::new(1.0, sp * tt, cp * tt, 0.0, cp, -sp, 0.0, sp / ct, cp / ct))
-}
 
 fn euler_rates(euler_rad: &[f32; 3], omega: &Vector3<f32>) -> Option<Vector3<f32>> {
     Some(euler_rate_matrix(euler_rad)? * omega)
@@ -39,10 +24,6 @@ fn add(e: &[f32; 3], d: &Vector3<f32>, k: f32) -> [f32; 3] {
 /// Innovation of a measured Euler triple against an estimate (φ, ψ wrapped).
 fn innovation(z: &[f32; 3], e: &[f32; 3]) -> Vector3<f32> {
     Vector3::new(wrap_pi(z[0] - e[0]), z[1] - e[1], wrap_pi(z[2] - e[2]))
-}
-
-fn finite(v: &[f32]) -> bool {
-    v.iter().all(|x| x.is_finite())
 }
 
 fn dt_s(from_us: u64, to_us: u64) -> f32 {

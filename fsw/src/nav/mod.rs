@@ -40,7 +40,8 @@ pub use params::{NavMode, NavParams};
 use interfaces::GyroSample;
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
-use crate::guidance::wrap_pi;
+use crate::config::{check, ConfigError};
+use crate::math::{all_finite as finite, euler_rate_matrix, wrap_pi};
 use crate::model::ModelState;
 use crate::FswInputs;
 use attitude::{AttitudeTuning, CanopyAttitudeFilter, LowPass3, PayloadAttitudeFilter};
@@ -73,9 +74,50 @@ impl NavEstimate {
     }
 }
 
-/// The navigator: every on-board estimate, with the fix staleness bookkeeping.
+/// The payload's attitude as navigation knows it: the input of the payload attitude law.
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadAttitudeEstimate {
+    /// \[rad\] payload [φ, θ, ψ] (ψ in (−π, π]); `None` before the first attitude sample.
+    pub euler_rad: Option<[f32; 3]>,
+    /// [rad/s] payload body rates out of the eq. 12.25 gyro low-pass (raw gyro scale);
+    /// `None` before the first gyro sample.
+    pub gyro_filtered_radps: Option<[f32; 3]>,
+    /// [rad/s] the last payload gyro sample, unfiltered; `None` before the first.
+    pub gyro_radps: Option<[f32; 3]>,
+    /// [rad/s] gyro-bias estimate, body axes (zero in pass-through and before the first
+    /// attitude sample).
+    pub gyro_bias_radps: [f32; 3],
+}
+
+/// What navigation hands on after one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavOutput {
+    /// Position, velocity, heading and airspeed (NaN where nothing is known yet).
+    pub estimate: NavEstimate,
+    /// The state the on-board model needs; `None` until attitude, air data and a fix have
+    /// all arrived.
+    pub model_state: Option<ModelState>,
+    /// A finite navigation fix has been received at least once.
+    pub has_fix: bool,
+    /// Ticks counted stale so far.
+    pub stale_ticks: u32,
+    /// \[rad\] latest measured left, right pulley angle (`None` before the first sample).
+    pub pulley_angles_rad: Option<[f32; 2]>,
+    /// The payload attitude for the attitude law.
+    pub payload: PayloadAttitudeEstimate,
+}
+
+/// The navigator: every on-board estimate, with the fix staleness bookkeeping.
+///
+/// First step: every estimate is unknown (NaN / `None`) until its first sample; the
+/// position filter starts at the first fix, the attitude filters at the first attitude
+/// sample.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Navigator {
+    /// Parameters in force.
+    params: NavParams,
+    /// \[s\] a fix older than this is stale.
+    fix_timeout_s: f32,
     /// Latest measurements and staleness bookkeeping (the pass-through outputs).
     measured: Measured,
     /// Mode of the last step.
@@ -84,9 +126,9 @@ pub struct Navigator {
     filter_rejected: u32,
     /// Position/velocity of C.
     pos_vel: PosVelFilter,
-    /// Tuning of `pos_vel` in force (also the pass-through covariance).
+    /// Tuning of `pos_vel` (also the pass-through covariance), from `params`.
     pv_tuning: PosVelTuning,
-    /// Tuning of the attitude filters in force.
+    /// Tuning of the attitude filters, from `params`.
     att_tuning: AttitudeTuning,
     /// Canopy Euler angles.
     canopy: CanopyAttitudeFilter,
@@ -117,10 +159,6 @@ fn wrap_psi(e: [f32; 3]) -> [f32; 3] {
     [e[0], e[1], wrap_pi(e[2])]
 }
 
-fn finite(v: &[f32]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
 /// [rad/s] per [deg/h].
 const RADPS_PER_DPH: f32 = core::f32::consts::PI / (180.0 * 3600.0);
 
@@ -138,6 +176,11 @@ fn pos_vel_tuning(p: &NavParams) -> PosVelTuning {
     }
 }
 
+/// `fsw.nav_fix_timeout_s` in (0, 60].
+pub(crate) fn check_fix_timeout(t: f32) -> Result<(), ConfigError> {
+    check("fsw.nav_fix_timeout_s", t, t > 0.0 && t <= 60.0, "(0, 60]")
+}
+
 /// Attitude filter tuning from the parameters (deg → rad).
 fn attitude_tuning(p: &NavParams) -> AttitudeTuning {
     let rw = p.attitude_random_walk_deg_rts.to_radians();
@@ -151,24 +194,28 @@ fn attitude_tuning(p: &NavParams) -> AttitudeTuning {
     }
 }
 
-impl Default for Navigator {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 impl Navigator {
-    /// Nothing known yet; mode [`NavMode::Filter`], default tuning until the first step.
+    /// Nothing known yet, with the parameters (checked) and the fix timeout
+    /// (`fsw.nav_fix_timeout_s`, \[s\], range (0, 60]).
+    pub fn new(params: &NavParams, fix_timeout_s: f32) -> Result<Self, ConfigError> {
+        params.validate()?;
+        check_fix_timeout(fix_timeout_s)?;
+        Ok(Self::from_checked(params, fix_timeout_s))
+    }
+
+    /// [`Navigator::new`] for parameters already checked.
     #[must_use]
-    pub fn new() -> Self {
-        let p = NavParams::default();
-        let att_tuning = attitude_tuning(&p);
+    #[inline(always)]
+    pub(crate) fn from_checked(params: &NavParams, fix_timeout_s: f32) -> Self {
+        let att_tuning = attitude_tuning(params);
         Self {
+            params: params.clone(),
+            fix_timeout_s,
             measured: Measured::new(),
-            mode: p.mode,
+            mode: params.mode,
             filter_rejected: 0,
             pos_vel: PosVelFilter::new(),
-            pv_tuning: pos_vel_tuning(&p),
+            pv_tuning: pos_vel_tuning(params),
             att_tuning,
             canopy: CanopyAttitudeFilter::new(),
             canopy_rates: LowPass3::new(),
@@ -181,19 +228,16 @@ impl Navigator {
         }
     }
 
-    /// Back to [`Self::new`].
-    pub fn reset(&mut self) {
-        *self = Self::new();
+    /// The parameters in force.
+    #[must_use]
+    pub fn params(&self) -> &NavParams {
+        &self.params
     }
 
-    /// Compatibility with the former `MeasuredState::update`: one pass-through step with
-    /// the configuration's navigation parameters and fix timeout.
-    pub fn update(&mut self, inputs: &FswInputs, config: &crate::FswConfig) {
-        let params = NavParams {
-            mode: NavMode::PassThrough,
-            ..config.nav.clone()
-        };
-        self.step(inputs, &params, config.nav_fix_timeout_s);
+    /// Back to the state after `new`: nothing known, counters zero, parameters kept.
+    pub fn reset(&mut self) {
+        let (params, fix_timeout_s) = (self.params.clone(), self.fix_timeout_s);
+        *self = Self::from_checked(&params, fix_timeout_s);
     }
 
     fn reject(&mut self) {
@@ -202,12 +246,37 @@ impl Navigator {
 
     /// One tick: take this tick's samples (each at its own time of validity) and, in
     /// filter mode, predict the position/velocity filter to the tick time.
-    pub fn step(&mut self, inputs: &FswInputs, nav_params: &NavParams, nav_fix_timeout_s: f32) {
-        self.mode = nav_params.mode;
-        self.measured.update(inputs, nav_fix_timeout_s);
-        self.pv_tuning = pos_vel_tuning(nav_params);
-        self.att_tuning = attitude_tuning(nav_params);
-        self.angle_sigma_rad = self.att_tuning.angle_sigma_rad;
+    pub fn step(&mut self, inputs: &FswInputs) -> NavOutput {
+        self.take_samples(inputs);
+        self.output()
+    }
+
+    /// What [`Navigator::step`] hands on, for the current state.
+    #[must_use]
+    pub fn output(&self) -> NavOutput {
+        NavOutput {
+            estimate: self.estimate(),
+            model_state: self.model_state(),
+            has_fix: self.has_fix(),
+            stale_ticks: self.stale_ticks(),
+            pulley_angles_rad: self.pulley_angles_rad(),
+            payload: self.payload_attitude(),
+        }
+    }
+
+    /// The payload attitude estimate for the attitude law.
+    #[must_use]
+    pub fn payload_attitude(&self) -> PayloadAttitudeEstimate {
+        PayloadAttitudeEstimate {
+            euler_rad: self.payload_euler_rad(),
+            gyro_filtered_radps: self.payload_gyro_filtered_radps(),
+            gyro_radps: self.payload_gyro_radps(),
+            gyro_bias_radps: self.gyro_bias_radps(),
+        }
+    }
+
+    fn take_samples(&mut self, inputs: &FswInputs) {
+        self.measured.update(inputs, self.fix_timeout_s);
         let filter = self.mode == NavMode::Filter;
         let pv = self.pv_tuning;
         let tun = self.att_tuning;
@@ -215,7 +284,7 @@ impl Navigator {
         // Gyro: the eq. 12.25 low-pass in both modes, then the payload propagation (before
         // the attitude update of the same time).
         if let Some(g) = &inputs.gyro {
-            self.push_payload_gyro(g, nav_params);
+            self.push_payload_gyro(g);
         }
         if let Some(att) = self.measured.attitude.filter(|_| inputs.attitude.is_some()) {
             self.payload_euler_carried = Some((att.euler_payload_rad, att.header.time_us));
@@ -246,7 +315,7 @@ impl Navigator {
                 }
                 if !self
                     .canopy_rates
-                    .push(t, &att.omega_canopy_body_radps, nav_params.canopy_rate_cutoff_hz)
+                    .push(t, &att.omega_canopy_body_radps, self.params.canopy_rate_cutoff_hz)
                 {
                     self.reject();
                 }
@@ -259,7 +328,7 @@ impl Navigator {
         if let Some(a) = &inputs.air_data {
             if passthrough::air_finite(a) {
                 let u = [a.airspeed_mps, a.angle_of_attack_rad, a.sideslip_rad];
-                if !self.air.push(a.header.time_us, &u, nav_params.air_data_cutoff_hz) {
+                if !self.air.push(a.header.time_us, &u, self.params.air_data_cutoff_hz) {
                     self.reject();
                 }
             }
@@ -270,12 +339,12 @@ impl Navigator {
     /// the payload attitude filter propagates on it, in pass-through the last measured
     /// payload angles are carried forward by the Euler kinematics of its bias-compensated
     /// rate. A tick's step calls it for the tick's sample; an attitude sub-tick of the fast
-    /// payload loop calls it alone.
-    pub fn push_payload_gyro(&mut self, g: &GyroSample, nav_params: &NavParams) {
+    /// payload loop calls it alone ([`Navigator::step_gyro`]).
+    fn push_payload_gyro(&mut self, g: &GyroSample) {
         let t = g.header.time_us;
         let w = &g.omega_payload_body_radps;
         let filter = self.mode == NavMode::Filter;
-        let ok = self.gyro_lpf.push(t, w, nav_params.gyro_cutoff_hz)
+        let ok = self.gyro_lpf.push(t, w, self.params.gyro_cutoff_hz)
             && (!filter || self.payload.push_gyro(t, w, &self.att_tuning));
         if !ok {
             self.reject();
@@ -287,7 +356,7 @@ impl Navigator {
                 let b = self.gyro_bias_radps();
                 let omega = Vector3::new(w[0] - b[0], w[1] - b[1], w[2] - b[2]);
                 let dt = (t - t0) as f32 * 1e-6;
-                if let Some(m) = attitude::euler_rate_matrix(&e) {
+                if let Some(m) = euler_rate_matrix(&e) {
                     let d = m * omega;
                     self.payload_euler_carried =
                         Some((wrap_psi([e[0] + d.x * dt, e[1] + d.y * dt, e[2] + d.z * dt]), t));
@@ -296,7 +365,14 @@ impl Navigator {
         }
     }
 
-    /// Mode of the last step.
+    /// An attitude sub-tick of the fast payload loop: one payload gyro sample alone (see
+    /// `push_payload_gyro` above), and the payload attitude it leaves.
+    pub fn step_gyro(&mut self, g: &GyroSample) -> PayloadAttitudeEstimate {
+        self.push_payload_gyro(g);
+        self.payload_attitude()
+    }
+
+    /// Mode in force.
     #[must_use]
     pub fn mode(&self) -> NavMode {
         self.mode

@@ -9,9 +9,7 @@ use super::NavEstimate;
 use crate::model::ModelState;
 use crate::FswInputs;
 
-fn finite(v: &[f32]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
+use crate::math::{all_finite as finite, wrap_pi};
 
 /// `true` when every field of an attitude sample is finite.
 pub(crate) fn attitude_finite(a: &AttitudeSample) -> bool {
@@ -82,9 +80,7 @@ impl Measured {
             if attitude_finite(att) {
                 let psi = att.euler_canopy_rad[2];
                 self.heading_continuous_rad = match &self.attitude {
-                    Some(prev) => {
-                        self.heading_continuous_rad + crate::guidance::wrap_pi(psi - prev.euler_canopy_rad[2])
-                    }
+                    Some(prev) => self.heading_continuous_rad + wrap_pi(psi - prev.euler_canopy_rad[2]),
                     None => psi,
                 };
                 self.estimate.heading_rad = psi;
