@@ -326,6 +326,8 @@ impl Fsw {
             omega_payload_filtered_radps: self.nav.payload_gyro_filtered_radps().unwrap_or(none3),
             gyro_bias_est_radps: self.nav.gyro_bias_radps(),
             filtering: self.nav.mode() == nav::NavMode::Filter,
+            fix_nis: self.nav.fix_nis(),
+            samples_rejected: self.nav.rejected_samples(),
         }
     }
 }

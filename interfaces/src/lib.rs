@@ -30,4 +30,4 @@ pub use telemetry::{AtmosphereTelemetry, FswMode, FswTelemetry, NavTelemetry};
 
 /// Version of the message schema. Bump on any change of a message's fields or order;
 /// it is written into every log so a replay can refuse a log it cannot decode.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;

@@ -79,6 +79,13 @@ pub struct NavTelemetry {
     /// The filter is running on measurements (false: pass-through of the measurements,
     /// the thesis' "every state known").
     pub filtering: bool,
+    /// Normalised innovation squared of the last fused navigation fix (6 dof: χ² with 6
+    /// degrees of freedom when the filter is consistent; a fault monitor's input).
+    /// Invalid: NaN (before the second fix, or in pass-through).
+    pub fix_nis: f32,
+    /// Samples the navigator refused since start: a non-finite field, or a filter step
+    /// that would have made the state non-finite.
+    pub samples_rejected: u32,
 }
 
 /// Atmosphere-estimation telemetry, one per tick (thesis ch. 13).
@@ -100,6 +107,14 @@ pub struct AtmosphereTelemetry {
     pub wind_profile_fit: [f32; 4],
     /// Profile re-fits done so far (13.1.4).
     pub wind_profile_updates: u32,
+    /// Profile re-fits refused so far (too few samples, no convergence, a non-finite
+    /// result): the previous fit stays in force.
+    pub wind_profile_failed_fits: u32,
+    /// (altitude, wind) samples the profile fit refused so far (non-finite, or older than
+    /// the last one).
+    pub wind_profile_samples_rejected: u32,
+    /// Wind-estimator inputs refused so far (non-finite, Va < 0, |γa| > π/2).
+    pub wind_samples_rejected: u32,
     /// [kg/m³] density estimate of the EKF (13.36–13.55). Invalid: NaN.
     pub density_est_kg_m3: f32,
     /// [kg/m³] 1-σ of the density estimate. Invalid: NaN.

@@ -62,8 +62,8 @@ const ACTUATOR: usize = HEADER + 2 * F32 + 2 * F32 + BOOL;
 const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + BOOL + 2 * F32 + 3 * VARINT_U32;
 const WHEELS: usize = HEADER + 3 * F32 + BOOL;
 const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
-const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL;
-const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + VARINT_U32 + 2 * F32;
+const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL + F32 + VARINT_U32;
+const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + 4 * VARINT_U32 + 2 * F32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -117,7 +117,7 @@ pub const MAX_FRAME_LEN: usize = cobs_max_encoded_len(MAX_BODY_LEN) + 1;
 pub const FRAME_OVERHEAD: usize = CRC_LEN + 1 + 1;
 
 const _: () = {
-    assert!(MAX_MESSAGE_LEN == 141);
+    assert!(MAX_MESSAGE_LEN == 150);
     assert!(MAX_FRAME_LEN == MAX_MESSAGE_LEN + FRAME_OVERHEAD);
     // One COBS block holds the whole body, so every frame has exactly FRAME_OVERHEAD.
     assert!(MAX_BODY_LEN <= 254);
@@ -279,6 +279,8 @@ fn wire_size_tripwire(msg: &BusMessage) {
             omega_payload_filtered_radps,
             gyro_bias_est_radps,
             filtering,
+            fix_nis,
+            samples_rejected,
         }) => {
             header(h);
             let _: (&[f32; 21], &f32) = (position_velocity_covariance, heading_sigma_rad);
@@ -288,6 +290,7 @@ fn wire_size_tripwire(msg: &BusMessage) {
                 gyro_bias_est_radps,
                 filtering,
             );
+            let _: (&f32, &u32) = (fix_nis, samples_rejected);
         }
         BusMessage::Atmosphere(AtmosphereTelemetry {
             header: h,
@@ -296,10 +299,18 @@ fn wire_size_tripwire(msg: &BusMessage) {
             wind_predicted_error_mps,
             wind_profile_fit,
             wind_profile_updates,
+            wind_profile_failed_fits,
+            wind_profile_samples_rejected,
+            wind_samples_rejected,
             density_est_kg_m3,
             density_sigma_kg_m3,
         }) => {
             header(h);
+            let _: (&u32, &u32, &u32) = (
+                wind_profile_failed_fits,
+                wind_profile_samples_rejected,
+                wind_samples_rejected,
+            );
             let _: (&[f32; 3], &[f32; 3], &f32, &[f32; 4], &u32, &f32, &f32) = (
                 wind_raw_ned_mps,
                 wind_filtered_ned_mps,

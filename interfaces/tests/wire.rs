@@ -212,6 +212,8 @@ fn samples() -> Vec<BusMessage> {
             omega_payload_filtered_radps: [1e-3, -2e-3, -0.0],
             gyro_bias_est_radps: [4.85e-6; 3],
             filtering: true,
+            fix_nis: 5.9,
+            samples_rejected: 3,
         }),
         BusMessage::Atmosphere(AtmosphereTelemetry {
             header: h(10, 100_000),
@@ -220,6 +222,9 @@ fn samples() -> Vec<BusMessage> {
             wind_predicted_error_mps: 0.35,
             wind_profile_fit: [25.0, 38.0, 11.0, 1.5707964],
             wind_profile_updates: 6,
+            wind_profile_failed_fits: 1,
+            wind_profile_samples_rejected: 200,
+            wind_samples_rejected: 70_000,
             density_est_kg_m3: 0.21,
             density_sigma_kg_m3: 0.01,
         }),
@@ -317,6 +322,8 @@ fn worst_cases() -> Vec<BusMessage> {
             omega_payload_filtered_radps: [f; 3],
             gyro_bias_est_radps: [f; 3],
             filtering: true,
+            fix_nis: f,
+            samples_rejected: u32::MAX,
         }),
         BusMessage::Atmosphere(AtmosphereTelemetry {
             header: hd,
@@ -325,6 +332,9 @@ fn worst_cases() -> Vec<BusMessage> {
             wind_predicted_error_mps: f,
             wind_profile_fit: [f; 4],
             wind_profile_updates: u32::MAX,
+            wind_profile_failed_fits: u32::MAX,
+            wind_profile_samples_rejected: u32::MAX,
+            wind_samples_rejected: u32::MAX,
             density_est_kg_m3: f,
             density_sigma_kg_m3: f,
         }),
@@ -487,8 +497,8 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 8 + 15),
         (Topic::Wheels, 1 + 15 + 12 + 1),
         (Topic::PayloadTorque, 1 + 15 + 12 + 2),
-        (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1),
-        (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 5 + 8),
+        (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1 + 4 + 5),
+        (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 4 * 5 + 8),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {
@@ -500,9 +510,9 @@ fn max_frame_len_bound_holds_and_is_tight() {
         assert!(frame_len <= MAX_FRAME_LEN, "{topic:?}: {frame_len} > {MAX_FRAME_LEN}");
         longest = longest.max(frame_len);
     }
-    assert_eq!(MAX_MESSAGE_LEN, 141);
+    assert_eq!(MAX_MESSAGE_LEN, 150);
     assert_eq!(FRAME_OVERHEAD, 6);
-    assert_eq!(MAX_FRAME_LEN, 147);
+    assert_eq!(MAX_FRAME_LEN, 156);
     assert_eq!(longest, MAX_FRAME_LEN, "bound is tight");
     // Ordinary samples never exceed the bound either.
     for msg in samples() {
@@ -714,7 +724,7 @@ fn decode_error_kinds() {
 #[test]
 fn error_display_is_human_readable() {
     assert_eq!(DecodeError::Empty.to_string(), "empty frame");
-    assert!(DecodeError::TooLong.to_string().contains("147 bytes"));
+    assert!(DecodeError::TooLong.to_string().contains("156 bytes"));
     assert!(DecodeError::Cobs.to_string().contains("COBS"));
     assert!(DecodeError::TooShort.to_string().contains("CRC"));
     assert_eq!(
@@ -727,8 +737,8 @@ fn error_display_is_human_readable() {
     );
     assert!(DecodeError::Postcard.to_string().contains("postcard"));
     assert!(DecodeError::TrailingBytes.to_string().contains("left over"));
-    assert!(EncodeError::BufferTooSmall.to_string().contains("147 bytes"));
-    assert!(EncodeError::Postcard.to_string().contains("141 bytes"));
+    assert!(EncodeError::BufferTooSmall.to_string().contains("156 bytes"));
+    assert!(EncodeError::Postcard.to_string().contains("150 bytes"));
     // Usable as std errors.
     let _: Box<dyn std::error::Error> = Box::new(DecodeError::Cobs);
     let _: Box<dyn std::error::Error> = Box::new(EncodeError::BufferTooSmall);

@@ -149,6 +149,9 @@ impl AtmosphereEstimator {
                 .fit
                 .map_or([f32::NAN; 4], |f| [f.a1_mps, f.a2_km, f.a3_km, f.direction_rad]),
             wind_profile_updates: prediction.updates_done,
+            wind_profile_failed_fits: prediction.failed_fits,
+            wind_profile_samples_rejected: prediction.rejected_samples,
+            wind_samples_rejected: self.wind.rejected_count(),
             density_est_kg_m3: if rho.valid { rho.density_kg_m3 } else { f32::NAN },
             density_sigma_kg_m3: if rho.valid { rho.sigma_kg_m3 } else { f32::NAN },
         }
