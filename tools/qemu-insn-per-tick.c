@@ -8,7 +8,9 @@
  * mark calls), `tick` = from one begin to the next (the whole lockstep period: the
  * semihosting read and write, splitting, decoding, assembling, stepping, encoding).
  * At exit: min / median / p99 / max / mean of both, to the file `out=` or, without it,
- * through qemu_plugin_outs (shown with `-d plugin`).
+ * through qemu_plugin_outs (shown with `-d plugin`). With `raw=FILE`, also every step's
+ * count, one a line in execution order (docs/micromath.md splits fsw ticks from the
+ * attitude sub-ticks with it).
  *
  * Build (plugin API version 1, QEMU 7.2; only a C compiler is needed, the few API
  * declarations are below):
@@ -64,6 +66,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_version = 1;
 static uint64_t insns;         /* guest instructions executed (one vCPU) */
 static uint64_t begin_addr, end_addr;
 static const char *out_path;
+static const char *raw_path;
 static uint64_t last_begin;
 static bool have_begin;
 
@@ -156,6 +159,16 @@ static void at_exit(qemu_plugin_id_t id, void *udata)
     (void)id;
     (void)udata;
     char a[320], b[320], c[128];
+    if (raw_path) {
+        /* before describe(), which sorts the series */
+        FILE *r = fopen(raw_path, "w");
+        if (r) {
+            for (size_t i = 0; i < step.n; i++) {
+                fprintf(r, "%" PRIu64 "\n", step.v[i]);
+            }
+            fclose(r);
+        }
+    }
     describe(a, sizeof a, "instructions per fsw step (Fsw::step)", &step);
     describe(b, sizeof b, "instructions per tick (whole lockstep period)", &tick);
     snprintf(c, sizeof c, "instructions in total: %" PRIu64 "\n", insns);
@@ -183,6 +196,8 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_
             end_addr = strtoull(a + 4, NULL, 0) & ~(uint64_t)1;
         } else if (strncmp(a, "out=", 4) == 0) {
             out_path = a + 4;
+        } else if (strncmp(a, "raw=", 4) == 0) {
+            raw_path = a + 4;
         } else {
             fprintf(stderr, "insn-per-tick: unknown argument %s\n", a);
             return -1;
