@@ -1,9 +1,6 @@
-//! Thesis §10.2 maneuvers with ideal actuators through the full SIL, and the fsw's
-//! on-board model against the truth model.
+//! Thesis §10.2 maneuvers with ideal actuators through the full SIL (the fsw's on-board
+//! model against the truth model is in onboard_model.rs).
 
-use fsw::model::{ModelState, OnboardModel, VehicleParams};
-use plant::model::{rotation_g_to_body, EvalInputs, Model};
-use plant::{InitialState, Plant, PlantParams};
 use system_tests::{builtin, fly};
 
 #[test]
@@ -40,63 +37,4 @@ fn spiral_diameter_and_turn_rates_match_thesis_10_2_2_and_10_3_1() {
     assert!(low < 5.0, "turn rate below 5 km {low} deg/s");
     // The spiral loses height faster than the straight glide.
     assert!(s.descent_time_s.unwrap() < 0.9 * 6854.0);
-}
-
-/// The on-board model's ṙ_P = a + b·δa (fsw, f32) against the truth model's (plant, f64)
-/// at states along a spiral, with equal parameters.
-#[test]
-fn onboard_model_yaw_acceleration_matches_the_truth_model() {
-    let mut params = PlantParams::default();
-    params.actuators.ideal_actuators = true;
-    let truth_model = Model::new(&params);
-    let onboard = OnboardModel::new(&VehicleParams::default());
-    let mut plant = Plant::new(&params, &InitialState::default(), 0, 0.005).unwrap();
-    plant.hold(plant::HeldInputs {
-        delta_a_m: 0.06,
-        ..plant::HeldInputs::default()
-    });
-    let mut checked = 0;
-    for k in 0..400_000u32 {
-        if plant.step().unwrap() {
-            break;
-        }
-        if k % 40_000 != 39_999 {
-            continue;
-        }
-        let x = *plant.state();
-        let d = *plant.diagnostics();
-        let v_body = rotation_g_to_body(&x.euler_canopy_rad) * d.air_velocity_canopy_ned_mps;
-        let f = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
-        let ms = ModelState {
-            altitude_m: x.altitude_m() as f32,
-            euler_canopy_rad: f(x.euler_canopy_rad),
-            omega_canopy_radps: f(x.omega_canopy_body_radps),
-            euler_payload_rad: f(x.euler_payload_rad),
-            omega_payload_radps: f(x.omega_payload_body_radps),
-            air_velocity_canopy_body_mps: f(v_body),
-            heading_continuous_rad: x.euler_canopy_rad.z as f32,
-        };
-        let affine = onboard.yaw_accel_affine(&ms).expect("invertible");
-        for delta in [0.0, 0.05, -0.08] {
-            let (dx, _) = truth_model
-                .derivatives(
-                    &x,
-                    &EvalInputs {
-                        delta_a_m: delta,
-                        ..EvalInputs::default()
-                    },
-                )
-                .unwrap();
-            let truth_r_dot = dx[16];
-            let ours = f64::from(affine.r_dot_free + affine.r_dot_per_delta_a * delta as f32);
-            let scale = truth_r_dot.abs().max(1e-3);
-            assert!(
-                (ours - truth_r_dot).abs() < 2e-3 * scale + 1e-5,
-                "t {} δa {delta}: {ours} vs {truth_r_dot}",
-                plant.time_s()
-            );
-        }
-        checked += 1;
-    }
-    assert!(checked >= 5, "only {checked} states checked");
 }

@@ -4,12 +4,15 @@
 //! It follows the readings of the truth model (README, model notes) so that with equal
 //! parameters the inversion is exact; the truth can be dispersed away from it.
 
+use interfaces::thesis;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{check, ConfigError};
 
-/// Vehicle parameters known on board (defaults: thesis Table 9.1, §5.1, §2.1).
+/// Vehicle parameters known on board (defaults: thesis Table 9.1, §5.1, §2.1, from
+/// [`interfaces::thesis`] rounded to f32; a test checks them against the f32 literals
+/// they replaced, bit for bit).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleParams {
@@ -55,29 +58,42 @@ pub struct VehicleParams {
 impl Default for VehicleParams {
     fn default() -> Self {
         Self {
-            // Table 9.1 gives S = 3.14 m² (not π).
-            #[allow(clippy::approx_constant)]
-            canopy_area_m2: 3.14,
-            span_m: 3.07,
-            chord_m: 1.02,
-            thickness_m: 0.075,
-            arc_height_m: 0.164,
-            line_length_m: 1.84,
-            rigging_angle_deg: -12.0,
-            areal_density_kg_m2: 0.45,
-            payload_distance_ratio: 4.0,
-            aero_centre_chord_fraction: 0.25,
-            payload_mass_kg: 200.0,
-            payload_box_m: [0.5, 0.5, 0.5],
-            payload_drag_coefficient: 0.4,
-            payload_reference_area_m2: 0.25,
-            gravity_mps2: 1.352,
-            surface_density_kg_m3: 5.43,
-            density_decay_per_km: 0.0512,
+            canopy_area_m2: thesis::CANOPY_AREA_M2 as f32,
+            span_m: thesis::CANOPY_SPAN_M as f32,
+            chord_m: thesis::CANOPY_CHORD_M as f32,
+            thickness_m: thesis::CANOPY_THICKNESS_M as f32,
+            arc_height_m: thesis::CANOPY_ARC_HEIGHT_M as f32,
+            line_length_m: thesis::LINE_LENGTH_M as f32,
+            rigging_angle_deg: thesis::RIGGING_ANGLE_DEG as f32,
+            areal_density_kg_m2: thesis::CANOPY_AREAL_DENSITY_KG_M2 as f32,
+            payload_distance_ratio: thesis::PAYLOAD_DISTANCE_RATIO as f32,
+            aero_centre_chord_fraction: thesis::AERO_CENTRE_CHORD_FRACTION as f32,
+            payload_mass_kg: thesis::PAYLOAD_MASS_KG as f32,
+            payload_box_m: thesis::PAYLOAD_BOX_M.map(|d| d as f32),
+            payload_drag_coefficient: thesis::PAYLOAD_DRAG_COEFFICIENT as f32,
+            payload_reference_area_m2: thesis::PAYLOAD_REFERENCE_AREA_M2 as f32,
+            gravity_mps2: thesis::TITAN_GRAVITY_MPS2 as f32,
+            surface_density_kg_m3: thesis::TITAN_SURFACE_DENSITY_KG_M3 as f32,
+            density_decay_per_km: thesis::TITAN_DENSITY_DECAY_PER_KM as f32,
             aero: [
-                0.25, 0.12, -0.23, 0.091, 0.90, 0.35, -0.72, -1.49, -0.0036, -0.84, -0.082, -0.0035, -0.0015, -0.082,
-                -0.27, 0.0115,
-            ],
+                thesis::AERO_CD0,
+                thesis::AERO_CD_ALPHA2_PER_RAD2,
+                thesis::AERO_CY_BETA_PER_RAD,
+                thesis::AERO_CL0,
+                thesis::AERO_CL_ALPHA_PER_RAD,
+                thesis::AERO_CM0,
+                thesis::AERO_CM_ALPHA_PER_RAD,
+                thesis::AERO_CM_Q,
+                thesis::AERO_CL_ROLL_BETA_PER_RAD,
+                thesis::AERO_CL_ROLL_P,
+                thesis::AERO_CL_ROLL_R,
+                thesis::AERO_CL_ROLL_DELTA_A_PER_M,
+                thesis::AERO_CN_BETA_PER_RAD,
+                thesis::AERO_CN_P,
+                thesis::AERO_CN_R,
+                thesis::AERO_CN_DELTA_A_PER_M,
+            ]
+            .map(|k| k as f32),
         }
     }
 }
@@ -420,5 +436,51 @@ impl OnboardModel {
             r_dot_free: free,
             r_dot_per_delta_a: per,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The defaults taken from `interfaces::thesis` (f64, `as f32`) are bit for bit the f32
+    /// literals this file held before (a decimal rounded to f64 then to f32 can differ from
+    /// the decimal rounded to f32 directly; none of these does).
+    #[test]
+    #[allow(clippy::approx_constant)] // S = 3.14 m² (Table 9.1), not π
+    fn defaults_are_the_former_f32_literals_bit_for_bit() {
+        let p = VehicleParams::default();
+        let scalars: [(&str, f32, f32); 16] = [
+            ("canopy_area_m2", p.canopy_area_m2, 3.14),
+            ("span_m", p.span_m, 3.07),
+            ("chord_m", p.chord_m, 1.02),
+            ("thickness_m", p.thickness_m, 0.075),
+            ("arc_height_m", p.arc_height_m, 0.164),
+            ("line_length_m", p.line_length_m, 1.84),
+            ("rigging_angle_deg", p.rigging_angle_deg, -12.0),
+            ("areal_density_kg_m2", p.areal_density_kg_m2, 0.45),
+            ("payload_distance_ratio", p.payload_distance_ratio, 4.0),
+            ("aero_centre_chord_fraction", p.aero_centre_chord_fraction, 0.25),
+            ("payload_mass_kg", p.payload_mass_kg, 200.0),
+            ("payload_drag_coefficient", p.payload_drag_coefficient, 0.4),
+            ("payload_reference_area_m2", p.payload_reference_area_m2, 0.25),
+            ("gravity_mps2", p.gravity_mps2, 1.352),
+            ("surface_density_kg_m3", p.surface_density_kg_m3, 5.43),
+            ("density_decay_per_km", p.density_decay_per_km, 0.0512),
+        ];
+        for (name, ours, literal) in scalars {
+            assert_eq!(ours.to_bits(), literal.to_bits(), "{name}: {ours:e} vs {literal:e}");
+        }
+        let payload_box: [f32; 3] = [0.5, 0.5, 0.5];
+        for (i, (ours, literal)) in p.payload_box_m.iter().zip(payload_box).enumerate() {
+            assert_eq!(ours.to_bits(), literal.to_bits(), "payload_box_m[{i}]");
+        }
+        let aero: [f32; 16] = [
+            0.25, 0.12, -0.23, 0.091, 0.90, 0.35, -0.72, -1.49, -0.0036, -0.84, -0.082, -0.0035, -0.0015, -0.082,
+            -0.27, 0.0115,
+        ];
+        for (i, (ours, literal)) in p.aero.iter().zip(aero).enumerate() {
+            assert_eq!(ours.to_bits(), literal.to_bits(), "aero[{i}]: {ours:e} vs {literal:e}");
+        }
     }
 }

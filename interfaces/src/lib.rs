@@ -11,6 +11,10 @@
 //! - Body frames follow thesis §2.2 (x forward, y right, z down); Euler angles are the
 //!   3-2-1 (yaw ψ, pitch θ, roll φ) sequence of thesis eq. 2.3, G → body, passive.
 //! - "invalid" is stated per field; a message whose `valid` flag is false must be ignored.
+//!
+//! [`thesis`] holds the thesis' numbers (vehicle, aerodynamics, environment, actuators,
+//! wind and sensor noise) from which both the plant's and the flight software's defaults
+//! are built.
 #![no_std]
 #![warn(missing_docs)]
 
@@ -20,6 +24,7 @@ pub mod nav;
 pub mod rates;
 pub mod sensors;
 pub mod telemetry;
+pub mod thesis;
 pub mod wire;
 
 pub use commands::{ActuatorCommand, PayloadTorqueCommand};

@@ -5,7 +5,13 @@ fn main() {
     let p = PlantParams::default();
     let mut plant = Plant::new(&p, &InitialState::default(), 1, 0.005).unwrap();
     let g = &p.geometry;
-    let geo = LineGeometry::new(1.24, 0.31, g.span_m, (-12.0f64).to_radians());
+    // |R_P|, |R_B| as Table 9.1 prints them.
+    let geo = LineGeometry::new(
+        interfaces::thesis::PRINTED_R_P_M,
+        interfaces::thesis::PRINTED_R_B_M,
+        g.span_m,
+        g.rigging_angle_deg.to_radians(),
+    );
     let mut k = 0u64;
     loop {
         let done = plant.step().unwrap();

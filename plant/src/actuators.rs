@@ -14,6 +14,7 @@
 //! - The line power is f·δ̇ with the exact line speed δ̇ = R_m·ω (the thesis differentiates
 //!   δ numerically, 11.15–11.16).
 
+use interfaces::thesis;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -45,14 +46,14 @@ impl Default for ActuatorParams {
     fn default() -> Self {
         Self {
             ideal_actuators: false,
-            pulley_radius_m: 0.04775,
-            inertia_kg_m2: 0.05,
-            damping_nms_per_rad: 0.1,
-            motor_constant: 0.1,
-            resistance_ohm: 0.01,
-            inductance_h: 1e-4,
-            max_supply_voltage_v: 0.1,
-            max_line_travel_m: 0.1,
+            pulley_radius_m: thesis::PULLEY_RADIUS_M,
+            inertia_kg_m2: thesis::MOTOR_INERTIA_KG_M2,
+            damping_nms_per_rad: thesis::MOTOR_DAMPING_NMS_PER_RAD,
+            motor_constant: thesis::MOTOR_CONSTANT_NM_PER_A,
+            resistance_ohm: thesis::ARMATURE_RESISTANCE_OHM,
+            inductance_h: thesis::ARMATURE_INDUCTANCE_H,
+            max_supply_voltage_v: thesis::MAX_SUPPLY_VOLTAGE_V,
+            max_line_travel_m: thesis::MAX_DEFLECTION_M,
         }
     }
 }
@@ -206,7 +207,7 @@ mod tests {
     fn deflection_is_clamped_to_the_line_travel() {
         let p = ActuatorParams::default();
         assert_eq!(p.effective_deflection_m(-1.0), 0.0);
-        assert!((p.effective_deflection_m(1.0) - 0.04775).abs() < 1e-12);
+        assert!((p.effective_deflection_m(1.0) - thesis::PULLEY_RADIUS_M).abs() < 1e-12);
         assert_eq!(p.effective_deflection_m(10.0), 0.1);
         assert_eq!(p.applied_voltage_v(5.0), 0.1);
         assert_eq!(p.applied_voltage_v(f64::NAN), 0.0);
@@ -214,14 +215,21 @@ mod tests {
 
     #[test]
     fn tension_is_symmetric_and_of_the_thesis_order() {
-        let geo = LineGeometry::new(1.24, 0.31, 3.07, (-12f64).to_radians());
+        // |R_P|, |R_B| as Table 9.1 prints them.
+        let geo = LineGeometry::new(
+            thesis::PRINTED_R_P_M,
+            thesis::PRINTED_R_B_M,
+            thesis::CANOPY_SPAN_M,
+            thesis::RIGGING_ANGLE_DEG.to_radians(),
+        );
+        let (cl_da, cn_da) = (thesis::AERO_CL_ROLL_DELTA_A_PER_M, thesis::AERO_CN_DELTA_A_PER_M);
         let id = Matrix3::identity();
         // Glide trim: q·S ≈ weight / C_R ≈ 440 N; δ = δ_max.
-        let (fr, vr) = line_tension(&geo, -0.0035, 0.0115, 440.0, 0.1, RIGHT, &id, &id);
-        let (fl, vl) = line_tension(&geo, -0.0035, 0.0115, 440.0, 0.1, LEFT, &id, &id);
+        let (fr, vr) = line_tension(&geo, cl_da, cn_da, 440.0, 0.1, RIGHT, &id, &id);
+        let (fl, vl) = line_tension(&geo, cl_da, cn_da, 440.0, 0.1, LEFT, &id, &id);
         assert!((fr - fl).abs() < 1e-9);
         assert!((vr.y + vl.y).abs() < 1e-9 && (vr.x - vl.x).abs() < 1e-9);
         assert!(fr > 5.0 && fr < 20.0, "tension {fr} N (thesis ≈ 13 N)");
-        assert_eq!(line_tension(&geo, -0.0035, 0.0115, 440.0, 0.0, RIGHT, &id, &id).0, 0.0);
+        assert_eq!(line_tension(&geo, cl_da, cn_da, 440.0, 0.0, RIGHT, &id, &id).0, 0.0);
     }
 }

@@ -31,6 +31,7 @@
 //!    reported wheel speed and the I_w·ω_B part of the relative momentum depend on I_w
 //!    (reading 3), so the printed value is kept as the default.
 
+use interfaces::thesis;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -65,9 +66,9 @@ impl Default for AttitudeActuatorParams {
     fn default() -> Self {
         Self {
             kind: AttitudeActuatorKind::None,
-            wheel_inertia_kg_m2: 2.096,
-            wheel_max_torque_nm: 0.4,
-            wheel_max_momentum_nms: 100.0,
+            wheel_inertia_kg_m2: thesis::WHEEL_INERTIA_KG_M2,
+            wheel_max_torque_nm: thesis::WHEEL_MAX_TORQUE_NM,
+            wheel_max_momentum_nms: thesis::WHEEL_MAX_MOMENTUM_NMS,
         }
     }
 }

@@ -26,6 +26,7 @@
 //!    α_y ≈ δψ·P_x/√(P_y²+P_z²). The asin argument is clamped to [−1, 1] (it can pass 1
 //!    by a few per cent for rotations near 180°).
 
+use interfaces::thesis;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -44,8 +45,8 @@ pub struct CameraParams {
 impl Default for CameraParams {
     fn default() -> Self {
         Self {
-            position_from_joint_m: [0.125, 0.125, 0.75],
-            reference_payload_euler_rad: [0.0, -0.0366, 0.0],
+            position_from_joint_m: thesis::CAMERA_POSITION_FROM_JOINT_M,
+            reference_payload_euler_rad: [0.0, thesis::PAYLOAD_TRIM_PITCH_RAD, 0.0],
         }
     }
 }

@@ -519,7 +519,7 @@ impl Model {
             s_rcb,
             payload_block: PayloadBlock::new(m_b, &payload_inertia, &s_rcb),
             x_pa_m,
-            canopy_mass_kg: g.areal_density_kg_m2 * g.canopy_area_m2,
+            canopy_mass_kg: g.canopy_fabric_mass_kg(),
             enclosed_volume_m3: 0.09 * b * c * c,
             payload_volume_m3: w * d * h,
             payload_inertia,
@@ -723,6 +723,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use interfaces::thesis;
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()
@@ -788,13 +789,36 @@ mod tests {
     fn geometry_matches_table_9_1() {
         let m = Model::new(&PlantParams::default());
         // R_P = 1.24 m, R_B = 0.31 m, x_pa = 0.26 m (Table 9.1; eq. 9.66–9.68).
-        assert!((m.r_cp_m.norm() - 1.24).abs() < 0.01, "R_P = {}", m.r_cp_m.norm());
-        assert!((m.r_cb_m.norm() - 0.31).abs() < 0.005);
-        assert!((m.x_pa_m - 0.255).abs() < 1e-12);
+        assert!(
+            (m.r_cp_m.norm() - thesis::PRINTED_R_P_M).abs() < 0.01,
+            "R_P = {}",
+            m.r_cp_m.norm()
+        );
+        assert!((m.r_cb_m.norm() - thesis::PRINTED_R_B_M).abs() < 0.005);
+        assert!((m.x_pa_m - 0.255).abs() < 1e-12); // 0.25·c, which Table 9.1 rounds to 0.26
+        assert!((m.x_pa_m - thesis::PRINTED_X_PA_M).abs() < 0.0051);
         // I_B = 8.33 kg m² on each axis.
         for i in 0..3 {
-            assert!((m.payload_inertia[(i, i)] - 8.333).abs() < 0.01);
+            assert!((m.payload_inertia[(i, i)] - thesis::PRINTED_PAYLOAD_INERTIA_KG_M2).abs() < 0.01);
         }
+    }
+
+    /// The derived constants of `interfaces::thesis` are this model's derivation at the
+    /// default parameters, bit for bit.
+    #[test]
+    fn derived_thesis_constants_are_the_models_derivation() {
+        let p = PlantParams::default();
+        let m = Model::new(&p);
+        assert_eq!(m.x_pa_m.to_bits(), thesis::AERO_CENTRE_OFFSET_M.to_bits());
+        assert_eq!(m.canopy_mass_kg.to_bits(), thesis::CANOPY_FABRIC_MASS_KG.to_bits());
+        for i in 0..3 {
+            assert_eq!(
+                m.payload_inertia[(i, i)].to_bits(),
+                thesis::PAYLOAD_INERTIA_KG_M2[i].to_bits()
+            );
+        }
+        let point_mass = p.geometry.payload_mass_kg + p.geometry.canopy_fabric_mass_kg();
+        assert_eq!(point_mass.to_bits(), thesis::POINT_MASS_KG.to_bits());
     }
 
     #[test]
@@ -802,10 +826,11 @@ mod tests {
         let m = Model::new(&PlantParams::default());
         let rho = density_kg_m3(&PlantParams::default().environment, 40_000.0);
         let i = m.canopy_inertia(rho);
-        assert!(rel(i[(0, 0)], 1.0107) < 0.015, "Ixx {}", i[(0, 0)]);
-        assert!(rel(i[(1, 1)], 0.1427) < 0.015, "Iyy {}", i[(1, 1)]);
-        assert!(rel(i[(2, 2)], 1.1384) < 0.015, "Izz {}", i[(2, 2)]);
-        assert!(rel(i[(0, 2)], 0.0284) < 0.015, "Ixz {}", i[(0, 2)]);
+        let [ixx, iyy, izz, ixz] = thesis::PRINTED_CANOPY_INERTIA_40KM_KG_M2;
+        assert!(rel(i[(0, 0)], ixx) < 0.015, "Ixx {}", i[(0, 0)]);
+        assert!(rel(i[(1, 1)], iyy) < 0.015, "Iyy {}", i[(1, 1)]);
+        assert!(rel(i[(2, 2)], izz) < 0.015, "Izz {}", i[(2, 2)]);
+        assert!(rel(i[(0, 2)], ixz) < 0.015, "Ixz {}", i[(0, 2)]);
         assert_eq!(i[(0, 2)], i[(2, 0)]);
     }
 

@@ -2,6 +2,7 @@
 //!
 //! Keys are stable: scenario files set them under `[plant]` (unknown keys are errors).
 
+use interfaces::thesis;
 use serde::{Deserialize, Serialize};
 
 /// Every parameter of the truth model.
@@ -81,8 +82,8 @@ pub struct PointMassParams {
 impl Default for PointMassParams {
     fn default() -> Self {
         Self {
-            lift_coefficient: 0.5825,
-            drag_coefficient: 0.2783,
+            lift_coefficient: thesis::POINT_MASS_LIFT_COEFFICIENT,
+            drag_coefficient: thesis::POINT_MASS_DRAG_COEFFICIENT,
             bank_profile: Vec::new(),
         }
     }
@@ -151,23 +152,30 @@ pub struct Geometry {
 impl Default for Geometry {
     fn default() -> Self {
         Self {
-            // Table 9.1 gives S = 3.14 m² (not π: 3.072 m × 1.023 m, §4.5).
-            #[allow(clippy::approx_constant)]
-            canopy_area_m2: 3.14,
-            span_m: 3.07,
-            chord_m: 1.02,
-            thickness_m: 0.075,
-            arc_height_m: 0.164,
-            line_length_m: 1.84,
-            rigging_angle_deg: -12.0,
-            areal_density_kg_m2: 0.45,
-            payload_distance_ratio: 4.0,
-            aero_centre_chord_fraction: 0.25,
-            payload_mass_kg: 200.0,
-            payload_box_m: [0.5, 0.5, 0.5],
-            payload_drag_coefficient: 0.4,
-            payload_reference_area_m2: 0.25,
+            canopy_area_m2: thesis::CANOPY_AREA_M2,
+            span_m: thesis::CANOPY_SPAN_M,
+            chord_m: thesis::CANOPY_CHORD_M,
+            thickness_m: thesis::CANOPY_THICKNESS_M,
+            arc_height_m: thesis::CANOPY_ARC_HEIGHT_M,
+            line_length_m: thesis::LINE_LENGTH_M,
+            rigging_angle_deg: thesis::RIGGING_ANGLE_DEG,
+            areal_density_kg_m2: thesis::CANOPY_AREAL_DENSITY_KG_M2,
+            payload_distance_ratio: thesis::PAYLOAD_DISTANCE_RATIO,
+            aero_centre_chord_fraction: thesis::AERO_CENTRE_CHORD_FRACTION,
+            payload_mass_kg: thesis::PAYLOAD_MASS_KG,
+            payload_box_m: thesis::PAYLOAD_BOX_M,
+            payload_drag_coefficient: thesis::PAYLOAD_DRAG_COEFFICIENT,
+            payload_reference_area_m2: thesis::PAYLOAD_REFERENCE_AREA_M2,
         }
+    }
+}
+
+impl Geometry {
+    /// \[kg\] canopy fabric mass σ·S (§9.2): what moves with the canopy besides the enclosed
+    /// air (eq. 9.15), and with the payload the mass of the point mass (3.9).
+    #[must_use]
+    pub fn canopy_fabric_mass_kg(&self) -> f64 {
+        self.areal_density_kg_m2 * self.canopy_area_m2
     }
 }
 
@@ -200,24 +208,24 @@ pub struct AeroCoefficients {
 impl Default for AeroCoefficients {
     fn default() -> Self {
         Self {
-            cd0: 0.25,
-            cd_alpha2: 0.12,
-            cd_delta_s: 0.1,
-            cy_beta: -0.23,
-            cl0: 0.091,
-            cl_alpha: 0.90,
-            cl_delta_s: 0.15,
-            cm0: 0.35,
-            cm_alpha: -0.72,
-            cm_q: -1.49,
-            cl_roll_beta: -0.0036,
-            cl_roll_p: -0.84,
-            cl_roll_r: -0.082,
-            cl_roll_delta_a: -0.0035,
-            cn_beta: -0.0015,
-            cn_p: -0.082,
-            cn_r: -0.27,
-            cn_delta_a: 0.0115,
+            cd0: thesis::AERO_CD0,
+            cd_alpha2: thesis::AERO_CD_ALPHA2_PER_RAD2,
+            cd_delta_s: thesis::AERO_CD_DELTA_S_PER_M,
+            cy_beta: thesis::AERO_CY_BETA_PER_RAD,
+            cl0: thesis::AERO_CL0,
+            cl_alpha: thesis::AERO_CL_ALPHA_PER_RAD,
+            cl_delta_s: thesis::AERO_CL_DELTA_S_PER_M,
+            cm0: thesis::AERO_CM0,
+            cm_alpha: thesis::AERO_CM_ALPHA_PER_RAD,
+            cm_q: thesis::AERO_CM_Q,
+            cl_roll_beta: thesis::AERO_CL_ROLL_BETA_PER_RAD,
+            cl_roll_p: thesis::AERO_CL_ROLL_P,
+            cl_roll_r: thesis::AERO_CL_ROLL_R,
+            cl_roll_delta_a: thesis::AERO_CL_ROLL_DELTA_A_PER_M,
+            cn_beta: thesis::AERO_CN_BETA_PER_RAD,
+            cn_p: thesis::AERO_CN_P,
+            cn_r: thesis::AERO_CN_R,
+            cn_delta_a: thesis::AERO_CN_DELTA_A_PER_M,
         }
     }
 }
@@ -244,10 +252,10 @@ pub struct Environment {
 impl Default for Environment {
     fn default() -> Self {
         Self {
-            gravity_mps2: 1.352,
-            planet_radius_m: 2_575_000.0,
-            surface_density_kg_m3: 5.43,
-            density_decay_per_km: 0.0512,
+            gravity_mps2: thesis::TITAN_GRAVITY_MPS2,
+            planet_radius_m: thesis::TITAN_RADIUS_M,
+            surface_density_kg_m3: thesis::TITAN_SURFACE_DENSITY_KG_M3,
+            density_decay_per_km: thesis::TITAN_DENSITY_DECAY_PER_KM,
             buoyancy: true,
             payload_gravity_moment: false,
         }
@@ -288,13 +296,13 @@ impl Default for DriftWind {
     fn default() -> Self {
         Self {
             enabled: false,
-            a1_mps: 25.0,
-            a2_km: 38.0,
-            a3_km: 11.0,
-            towards_deg: 90.0,
+            a1_mps: thesis::DRIFT_WIND_A1_MPS,
+            a2_km: thesis::DRIFT_WIND_A2_KM,
+            a3_km: thesis::DRIFT_WIND_A3_KM,
+            towards_deg: thesis::DRIFT_WIND_TOWARDS_DEG,
             vertical_a1_mps: 0.0,
             vertical_sine_amplitude_mps: 0.0,
-            vertical_sine_wavelength_m: 4000.0,
+            vertical_sine_wavelength_m: thesis::VERTICAL_SINE_WIND_WAVELENGTH_M,
             on_time_s: 0.0,
             off_time_s: f64::INFINITY,
             ramp_s: 0.0,
@@ -332,22 +340,16 @@ pub struct GustWind {
 
 impl Default for GustWind {
     fn default() -> Self {
-        let b = |h: f64, s: f64, tvz: f64, tvh: f64| GustBand {
-            reference_height_m: h,
-            sigma_mps: s,
-            horizontal_correlation_time_s: tvh,
-            vertical_correlation_time_s: tvz,
+        let band = |i: usize| GustBand {
+            reference_height_m: thesis::GUST_REFERENCE_HEIGHT_M[i],
+            sigma_mps: thesis::GUST_SIGMA_MPS[i],
+            horizontal_correlation_time_s: thesis::GUST_HORIZONTAL_CORRELATION_TIME_S[i],
+            vertical_correlation_time_s: thesis::GUST_VERTICAL_CORRELATION_TIME_S[i],
         };
         Self {
             enabled: false,
             update_step_s: 0.1,
-            bands: vec![
-                b(36_000.0, 0.627, 9.935, 15.514),
-                b(28_000.0, 0.679, 12.207, 19.029),
-                b(20_000.0, 0.733, 14.998, 23.355),
-                b(12_000.0, 0.786, 18.429, 28.686),
-                b(4_000.0, 0.867, 22.651, 35.261),
-            ],
+            bands: (0..thesis::GUST_REFERENCE_HEIGHT_M.len()).map(band).collect(),
         }
     }
 }
@@ -386,15 +388,15 @@ impl Default for SensorParams {
         Self {
             perfect_sensors: false,
             nav_position_sigma_m: 1.0,
-            nav_velocity_sigma_mps: 0.1,
-            airspeed_sigma_mps: 0.2,
-            air_angle_sigma_deg: 1.0,
-            attitude_sigma_deg: 1.0,
+            nav_velocity_sigma_mps: thesis::GROUND_VELOCITY_SIGMA_MPS,
+            airspeed_sigma_mps: thesis::AIRSPEED_SIGMA_MPS,
+            air_angle_sigma_deg: thesis::ORIENTATION_SIGMA_DEG,
+            attitude_sigma_deg: thesis::ORIENTATION_SIGMA_DEG,
             rate_sigma_dps: 0.1,
-            gyro_sigma_v: 10f64.sqrt() * 1e-7,
-            gyro_sigma_u: 10f64.sqrt() * 1e-10,
-            gyro_scale_factor: 0.005,
-            gyro_initial_bias_dph: 1.0,
+            gyro_sigma_v: thesis::GYRO_SIGMA_V_RAD_PER_SQRT_S,
+            gyro_sigma_u: thesis::GYRO_SIGMA_U_RAD_PER_S_SQRT_S,
+            gyro_scale_factor: thesis::GYRO_SCALE_FACTOR,
+            gyro_initial_bias_dph: thesis::GYRO_INITIAL_BIAS_DEG_PER_H,
         }
     }
 }
@@ -424,8 +426,8 @@ pub struct InitialState {
 impl Default for InitialState {
     fn default() -> Self {
         Self {
-            altitude_m: 40_000.0,
-            velocity_ned_mps: [10.0, 0.0, 3.0],
+            altitude_m: thesis::RELEASE_ALTITUDE_M,
+            velocity_ned_mps: thesis::RELEASE_VELOCITY_NED_MPS,
             canopy_euler_deg: [0.0; 3],
             payload_euler_deg: [0.0; 3],
             canopy_rates_dps: [0.0; 3],
@@ -888,5 +890,25 @@ impl InitialState {
             "[-180, 180]",
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The thesis prints σ_gv = √10·10⁻⁷ and σ_gu = √10·10⁻¹⁰ (12.23–12.24); the defaults
+    /// were computed so before they came from `interfaces::thesis` as literals.
+    #[test]
+    fn gyro_noise_densities_are_root_ten_times_the_printed_powers_bit_for_bit() {
+        let s = SensorParams::default();
+        assert_eq!(s.gyro_sigma_v.to_bits(), (10f64.sqrt() * 1e-7).to_bits());
+        assert_eq!(s.gyro_sigma_u.to_bits(), (10f64.sqrt() * 1e-10).to_bits());
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(PlantParams::default().validate(), Ok(()));
+        assert_eq!(InitialState::default().validate(), Ok(()));
     }
 }

@@ -142,7 +142,7 @@ fn advect_position(p: &PlantParams, x: &State, wind: Vector3<f64>, dx: &mut SVec
 
 /// Mass of the point mass: payload plus canopy fabric ("the mass of the system", 3.9).
 fn point_mass_kg(p: &PlantParams) -> f64 {
-    p.geometry.payload_mass_kg + p.geometry.areal_density_kg_m2 * p.geometry.canopy_area_m2
+    p.geometry.payload_mass_kg + p.geometry.canopy_fabric_mass_kg()
 }
 
 /// [m/s²] NED acceleration of the point mass's air-relative velocity at bank `bank_rad`,
