@@ -6,6 +6,7 @@ pub mod bus_block;
 pub mod dispersion;
 pub mod fold;
 pub mod foxglove;
+mod handoff;
 pub mod inspect;
 pub mod log;
 pub mod monte_carlo;
