@@ -32,6 +32,8 @@
 //! clock, maps are `BTreeMap`s, zstd runs single-threaded, and the summary section (whose
 //! schema and channel records mcap 0.24 emits in `HashMap` order) is put back into id
 //! order by [`LogWriter::finish`].
+//!
+//! [`Topic::name`]: interfaces::Topic::name
 
 mod canonical;
 mod error;

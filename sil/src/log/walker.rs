@@ -36,7 +36,7 @@ pub(super) struct Pending {
     range: std::ops::Range<usize>,
 }
 
-/// State of [`stream_log`]'s walk over the records.
+/// State of [`stream_log`](super::stream_log)'s walk over the records.
 pub(super) struct Walker {
     pub(super) channels: BTreeMap<u16, ChannelInfo>,
     pub(super) end: StreamEnd,
