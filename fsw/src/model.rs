@@ -243,24 +243,7 @@ fn skew(r: &Vector3<f32>) -> Matrix3<f32> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 
-/// G → body rotation T(φ, θ, ψ) (eq. 9.24), 3-2-1, passive.
-#[must_use]
-pub fn rotation_g_to_body(e: &[f32; 3]) -> Matrix3<f32> {
-    let (sf, cf) = libm::sincosf(e[0]);
-    let (st, ct) = libm::sincosf(e[1]);
-    let (sp, cp) = libm::sincosf(e[2]);
-    Matrix3::new(
-        cp * ct,
-        sp * ct,
-        -st,
-        cp * st * sf - sp * cf,
-        sp * st * sf + cp * cf,
-        ct * sf,
-        cp * st * cf + sp * sf,
-        sp * st * cf - cp * sf,
-        ct * cf,
-    )
-}
+use crate::math::rotation_g_to_body;
 
 /// Derived once from [`VehicleParams`].
 #[derive(Debug, Clone, PartialEq)]

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use interfaces::thesis;
+
 use crate::config::{check, ConfigError};
 
 /// Motor-loop parameters (thesis Table 11.1).
@@ -38,9 +40,9 @@ pub struct MotorControlParams {
 impl Default for MotorControlParams {
     fn default() -> Self {
         Self {
-            gain_v_per_rad: 3.0,
-            max_supply_voltage_v: 0.1,
-            pulley_radius_m: 0.04775,
+            gain_v_per_rad: thesis::PULLEY_CONTROL_GAIN_V_PER_RAD as f32,
+            max_supply_voltage_v: thesis::MAX_SUPPLY_VOLTAGE_V as f32,
+            pulley_radius_m: thesis::PULLEY_RADIUS_M as f32,
             deadband_rad: 0.004,
             command_cutoff_hz: 0.0,
             neutral_zone_m: 0.0,

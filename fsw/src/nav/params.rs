@@ -1,5 +1,6 @@
 //! Navigation parameters: one documented struct, checked once (keys under `[fsw.nav]`).
 
+use interfaces::thesis;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{check, ConfigError};
@@ -70,19 +71,21 @@ impl Default for NavParams {
         Self {
             mode: NavMode::Filter,
             fix_position_sigma_m: 1.0,
-            fix_velocity_sigma_mps: 0.1,
+            fix_velocity_sigma_mps: thesis::GROUND_VELOCITY_SIGMA_MPS as f32,
             accel_sigma_horizontal_mps2: 0.5,
             accel_sigma_vertical_mps2: 0.2,
             accel_time_constant_s: 5.0,
-            attitude_sigma_deg: 1.0,
+            attitude_sigma_deg: thesis::ORIENTATION_SIGMA_DEG as f32,
             rate_sigma_dps: 0.1,
             attitude_random_walk_deg_rts: 0.05,
             canopy_rate_cutoff_hz: 0.0,
             gyro_cutoff_hz: 10.0,
+            // √10·1e-7 (thesis 12.23, `thesis::GYRO_SIGMA_V_RAD_PER_SQRT_S`) written to 8
+            // digits: one ulp above the f32 of the exact value; kept, so logs stay identical.
             gyro_sigma_v: 3.162_277_7e-7,
             gyro_bias_initial_sigma_dph: 10.0,
             gyro_bias_random_walk: 1.0e-6,
-            airspeed_sigma_mps: 0.2,
+            airspeed_sigma_mps: thesis::AIRSPEED_SIGMA_MPS as f32,
             air_angle_sigma_deg: 1.0,
             air_data_cutoff_hz: 1.0,
         }

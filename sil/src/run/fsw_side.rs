@@ -1,8 +1,9 @@
 //! The flight software's side of the lockstep: the in-process fsw or the firmware under
 //! QEMU, and the fsw thread.
 
-use fsw::{Fsw, FswOutputs, InputAssembler};
-use interfaces::wire::{self, FrameSplitter, MAX_FRAME_LEN};
+use fsw::frame_loop::{FrameLoop, ReplySink};
+use fsw::Fsw;
+use interfaces::wire::{self, MAX_FRAME_LEN};
 use interfaces::BusMessage;
 
 use super::{encode_into, RunError};
@@ -10,19 +11,41 @@ use crate::handoff::{LockstepReceiver, LockstepSender};
 use crate::pil::{PilEnd, PilLink};
 
 /// The flight software's side of the lockstep: frames in, one step per tick boundary,
-/// frames out.
+/// frames out, through the same [`FrameLoop`] as the firmware's (so PIL ≡ SIL by
+/// construction: only where the reply goes differs).
 pub(crate) struct FswSide {
     fsw: Fsw,
-    splitter: FrameSplitter,
-    assembler: InputAssembler,
+    frames: FrameLoop,
+}
+
+/// The reply as frames, appended to a buffer.
+struct FrameReply<'a>(&'a mut Vec<u8>);
+
+impl ReplySink for FrameReply<'_> {
+    type Error = wire::EncodeError;
+
+    fn message(&mut self, msg: &BusMessage) -> Result<(), Self::Error> {
+        encode_into(msg, self.0).map(|_| ())
+    }
+}
+
+/// The reply as messages (the wire skipped), appended to a list.
+struct MessageReply<'a>(&'a mut Vec<BusMessage>);
+
+impl ReplySink for MessageReply<'_> {
+    type Error = core::convert::Infallible;
+
+    fn message(&mut self, msg: &BusMessage) -> Result<(), Self::Error> {
+        self.0.push(*msg);
+        Ok(())
+    }
 }
 
 impl FswSide {
     pub(crate) fn new(fsw: Fsw) -> Self {
         Self {
             fsw,
-            splitter: FrameSplitter::new(),
-            assembler: InputAssembler::new(),
+            frames: FrameLoop::new(),
         }
     }
 
@@ -36,41 +59,23 @@ impl FswSide {
 
     /// [`FswSide::handle`], the frames appended to `reply`.
     pub(super) fn handle_into(&mut self, bytes: &[u8], reply: &mut Vec<u8>) -> Result<(), RunError> {
-        let mut frames = self.splitter.push(bytes);
-        while let Some(item) = frames.next_frame() {
-            let Ok(frame) = item else {
-                self.assembler.reject_frame();
-                continue;
-            };
-            let Ok(msg) = wire::decode(frame) else {
-                self.assembler.reject_frame();
-                continue;
-            };
-            if let Some(out) = step_at_boundary(&mut self.assembler, &mut self.fsw, &msg) {
-                for m in out.bus_messages().iter().flatten() {
-                    encode_into(m, reply).map_err(RunError::Encode)?;
-                }
-            }
-        }
-        Ok(())
+        self.frames
+            .push_bytes(&mut self.fsw, bytes, &mut FrameReply(reply))
+            .map_err(RunError::Encode)
     }
 
     /// [`FswSide::handle`] without the wire: the plant's messages of one exchange in,
     /// the fsw's messages appended to `reply`. The wire format round-trips every message
     /// exactly, so this flies the same bits as the frames (tests/determinism.rs).
     pub(super) fn handle_messages(&mut self, msgs: &[BusMessage], reply: &mut Vec<BusMessage>) {
+        let mut sink = MessageReply(reply);
         for msg in msgs {
-            if let Some(out) = step_at_boundary(&mut self.assembler, &mut self.fsw, msg) {
-                reply.extend(out.bus_messages().iter().flatten());
+            match self.frames.push_message(&mut self.fsw, msg, &mut sink) {
+                Ok(()) => {}
+                Err(never) => match never {},
             }
         }
     }
-}
-
-/// Push one plant message into the assembler; at a tick boundary, step the fsw.
-fn step_at_boundary(assembler: &mut InputAssembler, fsw: &mut Fsw, msg: &BusMessage) -> Option<FswOutputs> {
-    let inputs = assembler.push(msg)?;
-    Some(fsw.step(&inputs))
 }
 
 /// What answers the plant's frames: the fsw in this process, or the firmware under QEMU.
