@@ -18,7 +18,7 @@ fn runs() -> u64 {
     })
 }
 
-/// Fly `name` as a [`runs`]-run campaign (base seed 0, as the README's figures) in `dir` on
+/// Fly `name` as a [`runs`]-run campaign (base seed 0, as the figures of docs/validation.md) in `dir` on
 /// every core; returns (aggregate.json, curves.csv text).
 fn campaign(name: &str, dir: &Path) -> (serde_json::Value, String) {
     let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);

@@ -259,7 +259,7 @@ fn payload_attitude_in_gusts_follows_chapter_12() {
     let deg = |mrad: f64| mrad * 1e-3_f64.to_degrees();
     // §12.4, no control: pointing excursions of the order of 10° (issue: 3–25°), with
     // the thesis' B3 as printed (payload gravity moment M_gB of 9.51/12.57, which the
-    // ch. 12 scenarios turn on; README "Payload attitude"): 12–15° for seeds 0 and 1.
+    // ch. 12 scenarios turn on; docs/payload-attitude.md): 12–15° for seeds 0 and 1.
     // Payload swing rates of tens of °/s: the swing mode (≈ 4.4 rad/s with M_gB, damping
     // ratio ≈ 0.02) is excited by the vertical gusts.
     let alpha = none.camera_alpha_x_max_mrad.max(none.camera_alpha_y_max_mrad);

@@ -1,7 +1,7 @@
 //! On-board model of the canopy + payload dynamics (thesis eq. 9.48 in the form 10.2,
 //! A·x = B0 + B_δa·δa), held by the flight software with its own parameters, in f32.
 //!
-//! It follows the readings of the truth model (README, model notes) so that with equal
+//! It follows the readings of the truth model (docs/model.md, model notes) so that with equal
 //! parameters the inversion is exact; the truth can be dispersed away from it.
 
 use interfaces::thesis;

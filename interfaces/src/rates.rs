@@ -17,7 +17,7 @@ pub const FSW_DT_US: u64 = 1_000_000 / FSW_RATE_HZ as u64;
 /// One RK4 step of 10 ms: the 9-DOF model's fastest eigenvalue (−34 rad/s) and the
 /// motors' (−71 rad/s) give |λ|·h ≤ 0.71, inside RK4's stability boundary (2.8), and
 /// halving the step moves no summary figure of the thesis scenarios by 0.1 % except those
-/// near zero (README, "How a run works").
+/// near zero (docs/architecture.md, "How a run works").
 pub const PLANT_SUBSTEPS_PER_TICK: u32 = 1;
 /// \[Hz\] Plant fixed-step integration rate.
 pub const PLANT_RATE_HZ: u32 = FSW_RATE_HZ * PLANT_SUBSTEPS_PER_TICK;

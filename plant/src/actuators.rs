@@ -2,7 +2,7 @@
 //! lines in; the effective deflection follows the pulley angle (11.24), the line tension
 //! follows the line geometry and the aerodynamic moment of the deflection (11.3–11.14).
 //!
-//! Readings (also in the README's model notes):
+//! Readings (also in docs/model.md, model notes):
 //! - Sign of δa: eq. 3.12 defines δa = δr − δl, and with C_nδa > 0 a positive δa turns the
 //!   canopy right, as pulling the right line does; 11.1–11.2 as printed assign δa > 0 to
 //!   the left line. We keep 3.12: δa > 0 ⇒ δr = δa, δl = 0; δa < 0 ⇒ δl = −δa, δr = 0.

@@ -6,7 +6,7 @@
 //! the reaction-wheel momenta (ch. 12, attitude.rs). Each evaluation builds and solves
 //! the 12×12 linear system of eq. 9.48 for [ω̇_B, ω̇_P, V̇_C, F_C].
 //!
-//! Readings of the printed equations (also in the README's model notes):
+//! Readings of the printed equations (also in docs/model.md, model notes):
 //! 1. 9.25–9.26 lack g: F_g = m·g·[−sθ, cθ·sφ, cθ·cφ].
 //! 2. 9.27–9.28 and 9.30 (gravity and buoyancy moments S_r·F) are moments about C, but
 //!    the rotational rows of 9.48 are written about each body's mass centre (the joint

@@ -16,7 +16,7 @@ pub struct Environment {
     pub surface_density_kg_m3: f64,
     /// [1/km] density decay k. Default 0.0512, range [0, 10].
     pub density_decay_per_km: f64,
-    /// Buoyancy on canopy and payload (Archimedes, see the README's model notes). Default true.
+    /// Buoyancy on canopy and payload (Archimedes, see docs/model.md, model notes). Default true.
     pub buoyancy: bool,
     /// Payload gravity moment M_gB = S_rCB·F_gB in B3 as printed (9.28, 9.51, 12.57; model
     /// reading 2 drops it). Default false; the ch. 12 scenarios set it.

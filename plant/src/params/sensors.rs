@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub struct SensorParams {
     /// Report truth without noise. Default false.
     pub perfect_sensors: bool,
-    /// \[m\] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see README).
+    /// \[m\] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see docs/navigation.md).
     pub nav_position_sigma_m: f64,
     /// [m/s] navigation-fix ground-velocity noise σ per axis (Table 13.1). Default 0.1.
     pub nav_velocity_sigma_mps: f64,

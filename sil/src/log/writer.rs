@@ -102,7 +102,7 @@ impl LogWriter {
             // Message index records after each chunk (the MCAP default): the indexed
             // readers of Foxglove and Lichtblick (`@mcap/core`'s McapIndexedReader)
             // refuse a chunk with messages that has none. Few records are left outside
-            // the bus blocks, so they add little (see the README's log notes).
+            // the bus blocks, so they add little (see docs/logs.md).
             .emit_message_indexes(true)
             // Chunks end by flight time ([`CHUNK_SPAN_NS`], `LogWriter::end_chunk_if_due`);
             // this size is only a backstop.
