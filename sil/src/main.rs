@@ -446,7 +446,8 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                     worker_nice: nice,
                 },
                 Some(signals.flag()),
-            )?;
+            )
+            .map_err(|e| e.to_string())?;
             if unflown.is_empty() {
                 return finish_campaign(&report, quiet);
             }
@@ -458,12 +459,12 @@ fn execute(command: Command) -> Result<ExitCode, String> {
                 Some(o) => o,
                 None => {
                     let first = dirs.first().ok_or("give at least one shard directory")?;
-                    let c = sil::monte_carlo::read_campaign(first)?;
+                    let c = sil::monte_carlo::read_campaign(first).map_err(|e| e.to_string())?;
                     default_campaign_dir(&c.scenario)
                         .map_err(|e| format!("{}: {e}", first.join("campaign.json").display()))?
                 }
             };
-            let report = sil::monte_carlo::merge(&dirs, &out, force)?;
+            let report = sil::monte_carlo::merge(&dirs, &out, force).map_err(|e| e.to_string())?;
             finish_campaign(&report, true)
         }
         Command::Replay {

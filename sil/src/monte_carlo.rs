@@ -13,6 +13,7 @@
 //!   A shard's directory holds the aggregate of its own runs; `mc-merge` writes the whole.
 
 use std::collections::BTreeMap;
+use std::fmt;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -21,9 +22,10 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::dispersion::{self, DrawnValue};
+use crate::dispersion::{self, DispersionError, DrawnValue};
+use crate::outputs::OutputError;
 use crate::run::{run, RunOptions};
-use crate::scenario::LoadedScenario;
+use crate::scenario::{LoadedScenario, ScenarioOrigin};
 use crate::series::{Series, CHANNELS, SERIES_RATE_HZ};
 
 /// SplitMix64's increment, the golden ratio in 64 bits.
@@ -71,10 +73,9 @@ impl Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad =
-            || format!("`{s}` is not a shard: write I/N with 0 ≤ I < N, e.g. 0/4 (Slurm: $SLURM_ARRAY_TASK_ID/N)");
+    type Err = MonteCarloError;
+    fn from_str(s: &str) -> Result<Self, MonteCarloError> {
+        let bad = || MonteCarloError::BadShard { given: s.to_owned() };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: u64 = i.trim().parse().map_err(|_| bad())?;
         let count: u64 = n.trim().parse().map_err(|_| bad())?;
@@ -268,20 +269,16 @@ pub fn series_csv(series: &Series) -> String {
 }
 
 /// Rows of a series CSV written by [`series_csv`]: (time, values).
-fn read_series(path: &Path) -> Result<Vec<(f64, Vec<f64>)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        format!(
-            "cannot read {}: {e}\n  = help: every run that flew has its series file beside its record",
-            path.display()
-        )
+fn read_series(path: &Path) -> Result<Vec<(f64, Vec<f64>)>, MonteCarloError> {
+    let text = std::fs::read_to_string(path).map_err(|source| MonteCarloError::ReadSeries {
+        path: path.to_path_buf(),
+        source,
     })?;
     let mut lines = text.lines();
     if lines.next() != Some(series_header().as_str()) {
-        return Err(format!(
-            "{}:1: unexpected header (expected `{}`)\n  = help: the file was not written by this version of sil; re-run the campaign",
-            path.display(),
-            series_header()
-        ));
+        return Err(MonteCarloError::SeriesHeader {
+            path: path.to_path_buf(),
+        });
     }
     let mut rows = Vec::new();
     for (n, line) in lines.enumerate() {
@@ -289,12 +286,10 @@ fn read_series(path: &Path) -> Result<Vec<(f64, Vec<f64>)>, String> {
         match fields {
             Ok(f) if f.len() == CHANNELS.len() + 1 => rows.push((f[0], f[1..].to_vec())),
             _ => {
-                return Err(format!(
-                    "{}:{}: not a row of {} numbers\n  = help: the file is damaged; re-run this run",
-                    path.display(),
-                    n + 2,
-                    CHANNELS.len() + 1
-                ))
+                return Err(MonteCarloError::SeriesRow {
+                    path: path.to_path_buf(),
+                    line: n + 2,
+                })
             }
         }
     }
@@ -338,7 +333,7 @@ pub struct CampaignOptions {
 pub const DEFAULT_WORKER_NICE: u8 = 10;
 
 /// The campaign's `jobs` worker threads (`mc-0` …), each at `nice` levels below the caller.
-fn worker_pool(jobs: usize, nice: u8) -> Result<rayon::ThreadPool, String> {
+fn worker_pool(jobs: usize, nice: u8) -> Result<rayon::ThreadPool, MonteCarloError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .thread_name(|i| format!("mc-{i}"))
@@ -348,7 +343,7 @@ fn worker_pool(jobs: usize, nice: u8) -> Result<rayon::ThreadPool, String> {
             }
         })
         .build()
-        .map_err(|e| format!("cannot start {jobs} worker threads: {e}"))
+        .map_err(|source| MonteCarloError::WorkerPool { jobs, source })
 }
 
 /// What a campaign (or a merge) did: per run (index, seed, error), in index order.
@@ -368,34 +363,27 @@ impl CampaignReport {
     }
 }
 
-fn io_err(what: &str, path: &Path, e: &std::io::Error) -> String {
-    format!(
-        "cannot {what} {}: {e}\n  = help: check that the directory is writable (or choose another --out)",
-        path.display()
-    )
+/// [`MonteCarloError::Io`]: `what` (`write`, `remove`, …) failed on `path`.
+fn io_err(what: &'static str, path: &Path, source: std::io::Error) -> MonteCarloError {
+    MonteCarloError::Io {
+        what,
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), String> {
-    std::fs::write(path, text).map_err(|e| io_err("write", path, &e))
+fn write_file(path: &Path, text: &str) -> Result<(), MonteCarloError> {
+    std::fs::write(path, text).map_err(|e| io_err("write", path, e))
 }
 
 /// Read `campaign.json` of `dir`.
-pub fn read_campaign(dir: &Path) -> Result<Campaign, String> {
+pub fn read_campaign(dir: &Path) -> Result<Campaign, MonteCarloError> {
     let path = dir.join("campaign.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        format!(
-            "cannot read {}: {e}\n  = help: give the --out directory of a `sil monte-carlo` run (it holds campaign.json and runs/)",
-            path.display()
-        )
-    })?;
-    serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "{}:{}:{}: not a campaign file: {e}\n  = help: the file was not written by this version of sil, or is damaged",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(source) => return Err(MonteCarloError::ReadCampaign { path, source }),
+    };
+    serde_json::from_str(&text).map_err(|source| MonteCarloError::ParseCampaign { path, source })
 }
 
 fn campaign_json(c: &Campaign) -> String {
@@ -405,24 +393,24 @@ fn campaign_json(c: &Campaign) -> String {
 /// Prepare `dir` for `campaign`: create it and `runs/`, refuse (without `force`) a
 /// directory that is not this campaign's ([`refuse_foreign_dir`]), and remove the run
 /// files of a previous one. Nothing is written when it refuses.
-fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), String> {
+fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), MonteCarloError> {
     if !force {
         refuse_foreign_dir(dir, campaign)?;
     }
     let runs = dir.join("runs");
-    std::fs::create_dir_all(&runs).map_err(|e| io_err("create the directory", &runs, &e))?;
-    let entries = std::fs::read_dir(&runs).map_err(|e| io_err("read the directory", &runs, &e))?;
+    std::fs::create_dir_all(&runs).map_err(|e| io_err("create the directory", &runs, e))?;
+    let entries = std::fs::read_dir(&runs).map_err(|e| io_err("read the directory", &runs, e))?;
     for entry in entries.flatten() {
         let name = entry.file_name();
         if run_file_index(&name.to_string_lossy()).is_some() {
             let p = entry.path();
-            std::fs::remove_file(&p).map_err(|e| io_err("remove the old run file", &p, &e))?;
+            std::fs::remove_file(&p).map_err(|e| io_err("remove the old run file", &p, e))?;
         }
     }
     for f in ["aggregate.json", "curves.csv"] {
         let p = dir.join(f);
         if p.exists() {
-            std::fs::remove_file(&p).map_err(|e| io_err("remove the old", &p, &e))?;
+            std::fs::remove_file(&p).map_err(|e| io_err("remove the old", &p, e))?;
         }
     }
     write_file(&dir.join("campaign.json"), &campaign_json(campaign))?;
@@ -435,41 +423,33 @@ fn prepare_dir(dir: &Path, campaign: &Campaign, force: bool) -> Result<(), Strin
 /// `runs/` of run files) and the default shard directories `shard-I-of-N` (so that
 /// `mc-merge` writes `out/mc/NAME` beside its shards): anything else is someone else's,
 /// and is refused, as is a file, an unreadable `campaign.json` or another campaign's.
-fn refuse_foreign_dir(dir: &Path, campaign: &Campaign) -> Result<(), String> {
-    const FORCE: &str = "choose another --out (a new or empty directory), or pass --force to write the campaign into this one (its run files, campaign.json, scenario.toml, aggregate.json and curves.csv are replaced; other files stay)";
+fn refuse_foreign_dir(dir: &Path, campaign: &Campaign) -> Result<(), MonteCarloError> {
     let meta = match std::fs::metadata(dir) {
         Ok(m) => m,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(io_err("examine the output directory", dir, &e)),
+        Err(e) => return Err(io_err("examine the output directory", dir, e)),
     };
     if !meta.is_dir() {
-        return Err(format!(
-            "--out {}: that is a file, not a directory\n  = help: choose another --out (a new or empty directory)",
-            dir.display()
-        ));
+        return Err(MonteCarloError::OutIsAFile { dir: dir.to_path_buf() });
     }
     if dir.join("campaign.json").exists() {
-        let old = read_campaign(dir).map_err(|e| {
-            format!(
-                "{} holds a campaign.json that does not read ({})\n  = help: {FORCE}",
-                dir.display(),
-                e.lines().next().unwrap_or_default()
-            )
+        let old = read_campaign(dir).map_err(|e| MonteCarloError::UnreadableCampaign {
+            dir: dir.to_path_buf(),
+            source: Box::new(e),
         })?;
         let mut diff = old.differences(campaign);
         if old.shard != campaign.shard {
             diff.push(format!("shard {} vs {}", old.shard, campaign.shard));
         }
         if !diff.is_empty() {
-            return Err(format!(
-                "{} holds another campaign ({})\n  = help: choose another --out, or pass --force to replace it",
-                dir.display(),
-                diff.join(", ")
-            ));
+            return Err(MonteCarloError::OtherCampaign {
+                dir: dir.to_path_buf(),
+                differences: diff,
+            });
         }
         return Ok(());
     }
-    let entries = std::fs::read_dir(dir).map_err(|e| io_err("read the directory", dir, &e))?;
+    let entries = std::fs::read_dir(dir).map_err(|e| io_err("read the directory", dir, e))?;
     let mut foreign: Vec<String> = entries
         .flatten()
         .filter(|e| !is_campaign_leftover(&e.path()))
@@ -479,13 +459,10 @@ fn refuse_foreign_dir(dir: &Path, campaign: &Campaign) -> Result<(), String> {
         return Ok(());
     }
     foreign.sort();
-    let shown: Vec<&str> = foreign.iter().take(5).map(String::as_str).collect();
-    Err(format!(
-        "{} is not a campaign directory: it holds no campaign.json but other files ({}{})\n  = help: {FORCE}",
-        dir.display(),
-        shown.join(", "),
-        if foreign.len() > 5 { ", …" } else { "" }
-    ))
+    Err(MonteCarloError::ForeignDir {
+        dir: dir.to_path_buf(),
+        entries: foreign,
+    })
 }
 
 /// An entry of a directory without `campaign.json` that a campaign may write beside:
@@ -581,7 +558,7 @@ fn fly_one(
     dir: &Path,
     record_log: bool,
     stop: Option<&Arc<AtomicBool>>,
-) -> Result<Option<RunOutcome>, String> {
+) -> Result<Option<RunOutcome>, MonteCarloError> {
     let seed = run_seed(base_seed, index);
     let (dispersed, scenario) = dispersion::disperse(loaded, resolved, seed);
     let outcome = scenario.and_then(|sc| {
@@ -604,7 +581,7 @@ fn fly_one(
                 let log = log_path(dir, index);
                 match std::fs::remove_file(&log) {
                     Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                        return Err(io_err("remove the log of the interrupted run", &log, &e))
+                        return Err(io_err("remove the log of the interrupted run", &log, e))
                     }
                     _ => {}
                 }
@@ -612,7 +589,7 @@ fn fly_one(
             return Ok(None);
         }
         Ok(out) => {
-            let mut v = serde_json::to_value(&out.summary).map_err(|e| e.to_string())?;
+            let mut v = serde_json::to_value(&out.summary)?;
             if let serde_json::Value::Object(m) = &mut v {
                 // Wall-clock time: not a result (results are bit-identical).
                 m.remove("wall_time_s");
@@ -631,7 +608,7 @@ fn fly_one(
     if let Some(series) = &series {
         write_file(&series_path(dir, index), &series_csv(series))?;
     }
-    let text = serde_json::to_string_pretty(&record).map_err(|e| e.to_string())? + "\n";
+    let text = serde_json::to_string_pretty(&record)? + "\n";
     write_file(&record_path(dir, index), &text)?;
     Ok(Some((index, seed, error)))
 }
@@ -727,7 +704,7 @@ impl Unflown {
 
 /// Run a campaign (this machine's shard of it) into `options.out`, then write its
 /// aggregate. Individual run failures are recorded, not fatal.
-pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Result<CampaignReport, String> {
+pub fn run_campaign(loaded: &LoadedScenario, options: &CampaignOptions) -> Result<CampaignReport, MonteCarloError> {
     run_campaign_with_stop(loaded, options, None).map(|(report, _)| report)
 }
 
@@ -742,18 +719,20 @@ pub fn run_campaign_with_stop(
     loaded: &LoadedScenario,
     options: &CampaignOptions,
     stop: Option<Arc<AtomicBool>>,
-) -> Result<(CampaignReport, Unflown), String> {
+) -> Result<(CampaignReport, Unflown), MonteCarloError> {
     if options.runs == 0 {
-        return Err("--runs must be at least 1".to_owned());
+        return Err(MonteCarloError::NoRuns);
     }
     if options.first_run.checked_add(options.runs).is_none() {
-        return Err(format!(
-            "--first-run {} --runs {}: the run indices would pass 2^64 − 1\n  = help: give a smaller --first-run or fewer --runs",
-            options.first_run, options.runs
-        ));
+        return Err(MonteCarloError::IndexOverflow {
+            first_run: options.first_run,
+            runs: options.runs,
+        });
     }
-    let resolved =
-        dispersion::resolve_all(&loaded.scenario).map_err(|e| format!("{}: {}", loaded.origin, e.message))?;
+    let resolved = dispersion::resolve_all(&loaded.scenario).map_err(|error| MonteCarloError::Dispersion {
+        origin: loaded.origin.clone(),
+        error,
+    })?;
     let campaign = Campaign::new(
         loaded,
         options.base_seed,
@@ -763,12 +742,11 @@ pub fn run_campaign_with_stop(
     );
     let indices = campaign.shard_indices();
     if indices.is_empty() {
-        return Err(format!(
-            "shard {} of runs {}..{} holds no run\n  = help: use fewer shards than runs",
-            options.shard,
-            options.first_run,
-            options.first_run + options.runs
-        ));
+        return Err(MonteCarloError::EmptyShard {
+            shard: options.shard,
+            first_run: options.first_run,
+            runs: options.runs,
+        });
     }
     let dir = options.out.as_path();
     // After an interruption (its note in the directory, the same campaign, the same
@@ -780,7 +758,7 @@ pub fn run_campaign_with_stop(
     }
     let note = interruption_path(dir);
     match std::fs::remove_file(&note) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_err("remove", &note, &e)),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_err("remove", &note, e)),
         _ => {}
     }
     let done: BTreeMap<u64, RunOutcome> = if resuming {
@@ -797,7 +775,7 @@ pub fn run_campaign_with_stop(
     let failed = AtomicU64::new(0);
     let stopped = || stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst));
     // (index, outcome): `None` for a run not flown (not started, or cut short).
-    let results: Vec<(u64, Result<Option<RunOutcome>, String>, bool)> = pool.install(|| {
+    let results: Vec<(u64, Result<Option<RunOutcome>, MonteCarloError>, bool)> = pool.install(|| {
         to_fly
             .par_iter()
             .map(|&i| {
@@ -848,7 +826,7 @@ pub fn run_campaign_with_stop(
             interrupted_in_flight: unflown.interrupted.clone(),
             help: "a stop signal (SIGINT, SIGTERM or SIGHUP) ended the campaign: the runs of not_flown have no record; run the same command again to fly them (and only them) and write the aggregate".to_owned(),
         };
-        let text = serde_json::to_string_pretty(&note).map_err(|e| e.to_string())? + "\n";
+        let text = serde_json::to_string_pretty(&note)? + "\n";
         write_file(&interruption_path(dir), &text)?;
     }
     Ok((
@@ -963,16 +941,14 @@ pub struct Aggregate {
 
 /// Read the run records of `campaign` (its shard: all runs of a whole or merged campaign)
 /// from `dir/runs`, in index order.
-pub fn read_records(dir: &Path, campaign: &Campaign) -> Result<Vec<RunRecord>, String> {
+pub fn read_records(dir: &Path, campaign: &Campaign) -> Result<Vec<RunRecord>, MonteCarloError> {
     let mut out = Vec::with_capacity(campaign.runs as usize);
     for i in campaign.shard_indices() {
         let path = record_path(dir, i);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            format!(
-                "cannot read {}: {e}\n  = help: the run is missing; re-run the campaign (or its shard)",
-                path.display()
-            )
-        })?;
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(source) => return Err(MonteCarloError::ReadRecord { path, source }),
+        };
         out.push(parse_record(dir, campaign, i, &text)?);
     }
     Ok(out)
@@ -980,26 +956,28 @@ pub fn read_records(dir: &Path, campaign: &Campaign) -> Result<Vec<RunRecord>, S
 
 /// The record of run `i` of `campaign` from the text of `dir`'s `runs/run_KKKKK.json`:
 /// it must read and be run `i` with its derived seed; the error says how to re-fly it.
-fn parse_record(dir: &Path, campaign: &Campaign, i: u64, text: &str) -> Result<RunRecord, String> {
+fn parse_record(dir: &Path, campaign: &Campaign, i: u64, text: &str) -> Result<RunRecord, MonteCarloError> {
     let path = record_path(dir, i);
-    let r: RunRecord = serde_json::from_str(text).map_err(|e| {
-        format!(
-            "{}:{}:{}: not a run record: {e}\n  = help: the file is damaged; {}",
-            path.display(),
-            e.line(),
-            e.column(),
-            refly_help(dir, campaign, i)
-        )
-    })?;
+    let r: RunRecord = match serde_json::from_str(text) {
+        Ok(r) => r,
+        Err(source) => {
+            return Err(MonteCarloError::ParseRecord {
+                path,
+                source,
+                refly: refly_help(dir, campaign, i),
+            })
+        }
+    };
     let seed = run_seed(campaign.base_seed, i);
     if r.index != i || r.seed != seed {
-        return Err(format!(
-            "{}: holds run {} with seed {}, expected run {i} with seed {seed}\n  = help: the file belongs to another campaign or run; {}",
-            path.display(),
-            r.index,
-            r.seed,
-            refly_help(dir, campaign, i)
-        ));
+        return Err(MonteCarloError::WrongRecord {
+            path,
+            found_index: r.index,
+            found_seed: r.seed,
+            index: i,
+            seed,
+            refly: refly_help(dir, campaign, i),
+        });
     }
     Ok(r)
 }
@@ -1007,7 +985,7 @@ fn parse_record(dir: &Path, campaign: &Campaign, i: u64, text: &str) -> Result<R
 /// Compute `aggregate.json` and `curves.csv` of the campaign in `dir` from its run files
 /// (read in run-index order) and write them. The one code path of both `monte-carlo` and
 /// `mc-merge`.
-pub fn write_aggregate(dir: &Path, campaign: &Campaign) -> Result<(), String> {
+pub fn write_aggregate(dir: &Path, campaign: &Campaign) -> Result<(), MonteCarloError> {
     let records = read_records(dir, campaign)?;
     let (aggregate, curves) = aggregate(dir, campaign, &records)?;
     write_file(&dir.join("aggregate.json"), &aggregate)?;
@@ -1024,7 +1002,7 @@ struct Cell {
 }
 
 /// The text of `aggregate.json` and `curves.csv` from the records (index order).
-fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(String, String), String> {
+fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(String, String), MonteCarloError> {
     let mut summary: BTreeMap<String, Vec<(u64, Option<f64>)>> = BTreeMap::new();
     let mut dispersed: BTreeMap<String, Vec<(u64, Option<f64>)>> = BTreeMap::new();
     // Every key seen in any record, so that a key missing from a run counts as skipped.
@@ -1073,7 +1051,7 @@ fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(
         summary: summary.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
         dispersed: dispersed.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
     };
-    let aggregate = serde_json::to_string_pretty(&agg).map_err(|e| e.to_string())? + "\n";
+    let aggregate = serde_json::to_string_pretty(&agg)? + "\n";
 
     // Curves: per time step (row k at t = k / SERIES_RATE_HZ), over the runs that have it.
     let empty = Cell {
@@ -1088,11 +1066,12 @@ fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(
         for (k, (t, values)) in rows.iter().enumerate() {
             let step = (t * f64::from(SERIES_RATE_HZ)).round();
             if step != k as f64 {
-                return Err(format!(
-                    "{}:{}: time {t} s is not sample {k} of the {SERIES_RATE_HZ} Hz grid\n  = help: the file is damaged; re-run this run",
-                    series_path(dir, r.index).display(),
-                    k + 2
-                ));
+                return Err(MonteCarloError::SeriesTime {
+                    path: series_path(dir, r.index),
+                    line: k + 2,
+                    time_s: *t,
+                    sample: k,
+                });
             }
             if steps.len() <= k {
                 steps.push((*t, 0, vec![empty; CHANNELS.len()]));
@@ -1138,7 +1117,7 @@ fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(
 /// `out/runs` are none of the shard directories (or their `runs/`), and no file that
 /// [`prepare_dir`] removes or the merge writes is a shard's file, by path (`..` and
 /// symbolic links resolved) or by device and inode (hard links).
-fn check_merge_outputs(dirs: &[PathBuf], out: &Path, indices: std::ops::Range<u64>) -> Result<(), String> {
+fn check_merge_outputs(dirs: &[PathBuf], out: &Path, indices: std::ops::Range<u64>) -> Result<(), MonteCarloError> {
     let mut inputs = crate::outputs::Inputs::new();
     for d in dirs {
         inputs.add_dir("the shard's", d);
@@ -1162,14 +1141,14 @@ fn check_merge_outputs(dirs: &[PathBuf], out: &Path, indices: std::ops::Range<u6
         written.push(series_path(out, i));
     }
     for path in &written {
-        inputs.check("--out", path).map_err(|e| {
-            format!(
-                "--out {}: the merge writes {}, which {}",
-                out.display(),
-                path.display(),
-                e.reason()
-            )
-        })?;
+        inputs
+            .check("--out", path)
+            .map_err(|source| MonteCarloError::MergeOverwrites {
+                out: out.to_path_buf(),
+                path: path.clone(),
+                reason: source.reason(),
+                source,
+            })?;
     }
     Ok(())
 }
@@ -1177,55 +1156,47 @@ fn check_merge_outputs(dirs: &[PathBuf], out: &Path, indices: std::ops::Range<u6
 /// Merge shard directories into `out`: check that they are the shards of one campaign,
 /// each present once, each with exactly its runs; copy the run files into `out/runs`;
 /// write `campaign.json` (shard 0/1) and the aggregate as one machine would.
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport, String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport, MonteCarloError> {
     let Some(first_dir) = dirs.first() else {
-        return Err("give at least one shard directory".to_owned());
+        return Err(MonteCarloError::NoShards);
     };
     let campaigns: Vec<Campaign> = dirs.iter().map(|d| read_campaign(d)).collect::<Result<_, _>>()?;
     let first = &campaigns[0];
     for (d, c) in dirs.iter().zip(&campaigns).skip(1) {
         let diff = first.differences(c);
         if !diff.is_empty() {
-            return Err(format!(
-                "{} and {} are not shards of the same campaign: {}\n  = help: merge only the directories of one `sil monte-carlo` campaign (same scenario file, --seed, --first-run, --runs and shard count)",
-                first_dir.display(),
-                d.display(),
-                diff.join(", ")
-            ));
+            return Err(MonteCarloError::NotSameCampaign {
+                first: first_dir.clone(),
+                other: d.clone(),
+                differences: diff,
+            });
         }
     }
     check_merge_outputs(dirs, out, first.indices())?;
     let mut by_shard: BTreeMap<u64, &PathBuf> = BTreeMap::new();
     for (d, c) in dirs.iter().zip(&campaigns) {
         if let Some(other) = by_shard.insert(c.shard.index, d) {
-            return Err(format!(
-                "shard {} is given twice: {} and {}\n  = help: give each shard's directory once",
-                c.shard,
-                other.display(),
-                d.display()
-            ));
+            return Err(MonteCarloError::ShardTwice {
+                shard: c.shard,
+                first: other.clone(),
+                second: d.clone(),
+            });
         }
     }
-    let missing: Vec<String> = (0..first.shard.count)
-        .filter(|i| !by_shard.contains_key(i))
-        .map(|i| format!("{i}/{}", first.shard.count))
-        .collect();
+    let missing: Vec<u64> = (0..first.shard.count).filter(|i| !by_shard.contains_key(i)).collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "shard(s) {} of the campaign are missing\n  = help: give the directories of all {} shards",
-            missing.join(", "),
-            first.shard.count
-        ));
+        return Err(MonteCarloError::MissingShards {
+            missing,
+            count: first.shard.count,
+        });
     }
     // Every shard holds exactly its runs (records and series of the runs that flew).
     for (d, c) in dirs.iter().zip(&campaigns) {
         let runs_dir = d.join("runs");
-        let entries = std::fs::read_dir(&runs_dir).map_err(|e| {
-            format!(
-                "cannot read the directory {}: {e}\n  = help: a shard directory holds campaign.json and runs/",
-                runs_dir.display()
-            )
-        })?;
+        let entries = match std::fs::read_dir(&runs_dir) {
+            Ok(entries) => entries,
+            Err(source) => return Err(MonteCarloError::ReadShardRuns { dir: runs_dir, source }),
+        };
         let mut names: Vec<String> = entries
             .flatten()
             .map(|e| e.file_name().to_string_lossy().into_owned())
@@ -1234,39 +1205,26 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
         for name in &names {
             if let Some((i, _)) = run_file_index(name) {
                 if !c.indices().contains(&i) || !c.shard.holds(i) {
-                    let owner = if c.indices().contains(&i) {
-                        format!("it belongs to shard {}/{}", i % c.shard.count, c.shard.count)
-                    } else {
-                        format!(
-                            "the campaign has runs {}..{}",
-                            c.first_run,
-                            c.first_run.saturating_add(c.runs)
-                        )
-                    };
-                    return Err(format!(
-                        "{}: run {i} is not a run of shard {} ({owner})\n  = help: remove the file, or re-run the shard into a clean directory",
-                        runs_dir.join(name).display(),
-                        c.shard
-                    ));
+                    return Err(MonteCarloError::RunNotOfShard {
+                        path: runs_dir.join(name),
+                        index: i,
+                        shard: c.shard,
+                        campaign_runs: c.indices(),
+                    });
                 }
             }
         }
-        let absent: Vec<String> = c
+        let absent: Vec<u64> = c
             .shard_indices()
             .into_iter()
             .filter(|&i| !record_path(d, i).exists())
-            .map(|i| i.to_string())
             .collect();
         if !absent.is_empty() {
-            let shown: Vec<&str> = absent.iter().take(10).map(String::as_str).collect();
-            return Err(format!(
-                "{}: shard {} lacks the records of {} run(s): {}{}\n  = help: the shard did not finish; re-run it (same arguments)",
-                d.display(),
-                c.shard,
-                absent.len(),
-                shown.join(", "),
-                if absent.len() > 10 { ", …" } else { "" }
-            ));
+            return Err(MonteCarloError::ShardIncomplete {
+                dir: d.clone(),
+                shard: c.shard,
+                absent,
+            });
         }
     }
     let merged = Campaign {
@@ -1279,7 +1237,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
     for i in merged.indices() {
         let d = by_shard[&(i % first.shard.count)];
         let src = record_path(d, i);
-        let text = std::fs::read_to_string(&src).map_err(|e| io_err("read", &src, &e))?;
+        let text = std::fs::read_to_string(&src).map_err(|e| io_err("read", &src, e))?;
         let r = parse_record(d, first, i, &text)?;
         let series = series_path(d, i);
         if series.exists() {
@@ -1291,11 +1249,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
     for i in merged.indices() {
         let d = by_shard[&(i % first.shard.count)];
         let dst = record_path(out, i);
-        std::fs::copy(record_path(d, i), &dst).map_err(|e| io_err("copy the run record to", &dst, &e))?;
+        std::fs::copy(record_path(d, i), &dst).map_err(|e| io_err("copy the run record to", &dst, e))?;
         let series = series_path(d, i);
         if series.exists() {
             let dst = series_path(out, i);
-            std::fs::copy(&series, &dst).map_err(|e| io_err("copy the series to", &dst, &e))?;
+            std::fs::copy(&series, &dst).map_err(|e| io_err("copy the series to", &dst, e))?;
         }
     }
     write_aggregate(out, &merged)?;
@@ -1303,6 +1261,436 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<CampaignReport
         runs,
         out: out.to_path_buf(),
     })
+}
+
+/// Why a campaign, a merge or the reading of a campaign directory failed. Each message
+/// names what is wrong and where (the file, the option), and says how to fix it.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum MonteCarloError {
+    /// `--shard` is not `I/N` with 0 ≤ I < N.
+    BadShard {
+        /// The text given.
+        given: String,
+    },
+    /// `--runs 0`.
+    NoRuns,
+    /// `--first-run` + `--runs` passes 2^64 − 1.
+    IndexOverflow {
+        /// `--first-run`.
+        first_run: u64,
+        /// `--runs`.
+        runs: u64,
+    },
+    /// A `[[dispersion]]` entry of the scenario does not resolve.
+    Dispersion {
+        /// The scenario's origin.
+        origin: ScenarioOrigin,
+        /// The bad entry.
+        error: DispersionError,
+    },
+    /// The shard holds none of the campaign's runs.
+    EmptyShard {
+        /// `--shard`.
+        shard: Shard,
+        /// `--first-run`.
+        first_run: u64,
+        /// `--runs`.
+        runs: u64,
+    },
+    /// The worker threads did not start.
+    WorkerPool {
+        /// Threads asked for.
+        jobs: usize,
+        /// Why.
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// A file or directory of the output could not be written, created, read or removed.
+    Io {
+        /// What was attempted (`write`, `create the directory`, …).
+        what: &'static str,
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A result did not turn into JSON.
+    Json(serde_json::Error),
+    /// `campaign.json` cannot be read.
+    ReadCampaign {
+        /// Its path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// `campaign.json` is not a campaign file.
+    ParseCampaign {
+        /// Its path.
+        path: PathBuf,
+        /// The JSON error (with its line and column).
+        source: serde_json::Error,
+    },
+    /// `--out` is a file.
+    OutIsAFile {
+        /// `--out`.
+        dir: PathBuf,
+    },
+    /// `--out` holds a `campaign.json` that does not read.
+    UnreadableCampaign {
+        /// `--out`.
+        dir: PathBuf,
+        /// Why it does not read ([`MonteCarloError::ReadCampaign`] or
+        /// [`MonteCarloError::ParseCampaign`]).
+        source: Box<MonteCarloError>,
+    },
+    /// `--out` holds another campaign.
+    OtherCampaign {
+        /// `--out`.
+        dir: PathBuf,
+        /// How the campaigns differ ([`Campaign::differences`], then the shard).
+        differences: Vec<String>,
+    },
+    /// `--out` holds no `campaign.json` but files a campaign does not write.
+    ForeignDir {
+        /// `--out`.
+        dir: PathBuf,
+        /// The foreign entries, sorted.
+        entries: Vec<String>,
+    },
+    /// A run's series file cannot be read.
+    ReadSeries {
+        /// Its path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A series file's header is not this version's.
+    SeriesHeader {
+        /// Its path.
+        path: PathBuf,
+    },
+    /// A series file's line is not a row of numbers.
+    SeriesRow {
+        /// Its path.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+    },
+    /// A series row's time is off the 1 Hz grid.
+    SeriesTime {
+        /// Its path.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// \[s\] The time read.
+        time_s: f64,
+        /// The sample the row should be.
+        sample: usize,
+    },
+    /// A run's record cannot be read.
+    ReadRecord {
+        /// Its path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A run's record is not a run record.
+    ParseRecord {
+        /// Its path.
+        path: PathBuf,
+        /// The JSON error (with its line and column).
+        source: serde_json::Error,
+        /// How to re-fly the run.
+        refly: String,
+    },
+    /// A run's record is another run's.
+    WrongRecord {
+        /// Its path.
+        path: PathBuf,
+        /// The run it holds.
+        found_index: u64,
+        /// The seed it holds.
+        found_seed: u64,
+        /// The run expected.
+        index: u64,
+        /// Its seed.
+        seed: u64,
+        /// How to re-fly the run.
+        refly: String,
+    },
+    /// `mc-merge` without a shard directory.
+    NoShards,
+    /// The merge would write or remove one of the shards' files.
+    MergeOverwrites {
+        /// `--out`.
+        out: PathBuf,
+        /// The file the merge would write.
+        path: PathBuf,
+        /// Why it may not ([`OutputError::reason`], as it was when checked).
+        reason: String,
+        /// The check's error.
+        source: OutputError,
+    },
+    /// Two directories are shards of different campaigns.
+    NotSameCampaign {
+        /// The first directory.
+        first: PathBuf,
+        /// The other.
+        other: PathBuf,
+        /// How the campaigns differ.
+        differences: Vec<String>,
+    },
+    /// A shard is given twice.
+    ShardTwice {
+        /// The shard.
+        shard: Shard,
+        /// Its first directory.
+        first: PathBuf,
+        /// Its second.
+        second: PathBuf,
+    },
+    /// Shards of the campaign are missing.
+    MissingShards {
+        /// Their indices, ascending.
+        missing: Vec<u64>,
+        /// The shard count.
+        count: u64,
+    },
+    /// A shard's `runs/` cannot be read.
+    ReadShardRuns {
+        /// The directory.
+        dir: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A shard's `runs/` holds a file of a run that is not the shard's.
+    RunNotOfShard {
+        /// The file.
+        path: PathBuf,
+        /// Its run.
+        index: u64,
+        /// The shard.
+        shard: Shard,
+        /// The campaign's run indices.
+        campaign_runs: std::ops::Range<u64>,
+    },
+    /// A shard lacks records of its runs.
+    ShardIncomplete {
+        /// The shard's directory.
+        dir: PathBuf,
+        /// The shard.
+        shard: Shard,
+        /// The runs without a record, ascending.
+        absent: Vec<u64>,
+    },
+}
+
+/// What to do about a directory that is not this campaign's.
+const FORCE_HELP: &str = "choose another --out (a new or empty directory), or pass --force to write the campaign into this one (its run files, campaign.json, scenario.toml, aggregate.json and curves.csv are replaced; other files stay)";
+
+/// The first `n` of `items`, then `, …` if there are more.
+fn first_of<T: fmt::Display>(items: &[T], n: usize) -> String {
+    let shown: Vec<String> = items.iter().take(n).map(ToString::to_string).collect();
+    format!("{}{}", shown.join(", "), if items.len() > n { ", …" } else { "" })
+}
+
+impl fmt::Display for MonteCarloError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::BadShard { given } => write!(
+                f,
+                "`{given}` is not a shard: write I/N with 0 ≤ I < N, e.g. 0/4 (Slurm: $SLURM_ARRAY_TASK_ID/N)"
+            ),
+            Self::NoRuns => f.write_str("--runs must be at least 1"),
+            Self::IndexOverflow { first_run, runs } => write!(
+                f,
+                "--first-run {first_run} --runs {runs}: the run indices would pass 2^64 − 1\n  = help: give a smaller --first-run or fewer --runs"
+            ),
+            Self::Dispersion { origin, error } => write!(f, "{origin}: {}", error.message),
+            Self::EmptyShard { shard, first_run, runs } => write!(
+                f,
+                "shard {shard} of runs {first_run}..{} holds no run\n  = help: use fewer shards than runs",
+                first_run + runs
+            ),
+            Self::WorkerPool { jobs, source } => write!(f, "cannot start {jobs} worker threads: {source}"),
+            Self::Io { what, path, source } => write!(
+                f,
+                "cannot {what} {}: {source}\n  = help: check that the directory is writable (or choose another --out)",
+                path.display()
+            ),
+            Self::Json(e) => write!(f, "{e}"),
+            Self::ReadCampaign { path, source } => write!(
+                f,
+                "cannot read {}: {source}\n  = help: give the --out directory of a `sil monte-carlo` run (it holds campaign.json and runs/)",
+                path.display()
+            ),
+            Self::ParseCampaign { path, source } => write!(
+                f,
+                "{}:{}:{}: not a campaign file: {source}\n  = help: the file was not written by this version of sil, or is damaged",
+                path.display(),
+                source.line(),
+                source.column()
+            ),
+            Self::OutIsAFile { dir } => write!(
+                f,
+                "--out {}: that is a file, not a directory\n  = help: choose another --out (a new or empty directory)",
+                dir.display()
+            ),
+            Self::UnreadableCampaign { dir, source } => write!(
+                f,
+                "{} holds a campaign.json that does not read ({})\n  = help: {FORCE_HELP}",
+                dir.display(),
+                source.to_string().lines().next().unwrap_or_default()
+            ),
+            Self::OtherCampaign { dir, differences } => write!(
+                f,
+                "{} holds another campaign ({})\n  = help: choose another --out, or pass --force to replace it",
+                dir.display(),
+                differences.join(", ")
+            ),
+            Self::ForeignDir { dir, entries } => write!(
+                f,
+                "{} is not a campaign directory: it holds no campaign.json but other files ({})\n  = help: {FORCE_HELP}",
+                dir.display(),
+                first_of(entries, 5)
+            ),
+            Self::ReadSeries { path, source } => write!(
+                f,
+                "cannot read {}: {source}\n  = help: every run that flew has its series file beside its record",
+                path.display()
+            ),
+            Self::SeriesHeader { path } => write!(
+                f,
+                "{}:1: unexpected header (expected `{}`)\n  = help: the file was not written by this version of sil; re-run the campaign",
+                path.display(),
+                series_header()
+            ),
+            Self::SeriesRow { path, line } => write!(
+                f,
+                "{}:{line}: not a row of {} numbers\n  = help: the file is damaged; re-run this run",
+                path.display(),
+                CHANNELS.len() + 1
+            ),
+            Self::SeriesTime {
+                path,
+                line,
+                time_s,
+                sample,
+            } => write!(
+                f,
+                "{}:{line}: time {time_s} s is not sample {sample} of the {SERIES_RATE_HZ} Hz grid\n  = help: the file is damaged; re-run this run",
+                path.display()
+            ),
+            Self::ReadRecord { path, source } => write!(
+                f,
+                "cannot read {}: {source}\n  = help: the run is missing; re-run the campaign (or its shard)",
+                path.display()
+            ),
+            Self::ParseRecord { path, source, refly } => write!(
+                f,
+                "{}:{}:{}: not a run record: {source}\n  = help: the file is damaged; {refly}",
+                path.display(),
+                source.line(),
+                source.column()
+            ),
+            Self::WrongRecord {
+                path,
+                found_index,
+                found_seed,
+                index,
+                seed,
+                refly,
+            } => write!(
+                f,
+                "{}: holds run {found_index} with seed {found_seed}, expected run {index} with seed {seed}\n  = help: the file belongs to another campaign or run; {refly}",
+                path.display()
+            ),
+            Self::NoShards => f.write_str("give at least one shard directory"),
+            Self::MergeOverwrites { out, path, reason, .. } => write!(
+                f,
+                "--out {}: the merge writes {}, which {reason}",
+                out.display(),
+                path.display()
+            ),
+            Self::NotSameCampaign {
+                first,
+                other,
+                differences,
+            } => write!(
+                f,
+                "{} and {} are not shards of the same campaign: {}\n  = help: merge only the directories of one `sil monte-carlo` campaign (same scenario file, --seed, --first-run, --runs and shard count)",
+                first.display(),
+                other.display(),
+                differences.join(", ")
+            ),
+            Self::ShardTwice { shard, first, second } => write!(
+                f,
+                "shard {shard} is given twice: {} and {}\n  = help: give each shard's directory once",
+                first.display(),
+                second.display()
+            ),
+            Self::MissingShards { missing, count } => {
+                let missing: Vec<String> = missing.iter().map(|i| format!("{i}/{count}")).collect();
+                write!(
+                    f,
+                    "shard(s) {} of the campaign are missing\n  = help: give the directories of all {count} shards",
+                    missing.join(", ")
+                )
+            }
+            Self::ReadShardRuns { dir, source } => write!(
+                f,
+                "cannot read the directory {}: {source}\n  = help: a shard directory holds campaign.json and runs/",
+                dir.display()
+            ),
+            Self::RunNotOfShard {
+                path,
+                index,
+                shard,
+                campaign_runs,
+            } => {
+                let owner = if campaign_runs.contains(index) {
+                    format!("it belongs to shard {}/{}", index % shard.count, shard.count)
+                } else {
+                    format!("the campaign has runs {}..{}", campaign_runs.start, campaign_runs.end)
+                };
+                write!(
+                    f,
+                    "{}: run {index} is not a run of shard {shard} ({owner})\n  = help: remove the file, or re-run the shard into a clean directory",
+                    path.display()
+                )
+            }
+            Self::ShardIncomplete { dir, shard, absent } => write!(
+                f,
+                "{}: shard {shard} lacks the records of {} run(s): {}\n  = help: the shard did not finish; re-run it (same arguments)",
+                dir.display(),
+                absent.len(),
+                first_of(absent, 10)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MonteCarloError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::WorkerPool { source, .. } => Some(source),
+            Self::Io { source, .. }
+            | Self::ReadCampaign { source, .. }
+            | Self::ReadSeries { source, .. }
+            | Self::ReadRecord { source, .. }
+            | Self::ReadShardRuns { source, .. } => Some(source),
+            Self::Json(source) | Self::ParseCampaign { source, .. } | Self::ParseRecord { source, .. } => Some(source),
+            Self::UnreadableCampaign { source, .. } => Some(source.as_ref()),
+            Self::MergeOverwrites { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+impl From<serde_json::Error> for MonteCarloError {
+    fn from(e: serde_json::Error) -> Self {
+        Self::Json(e)
+    }
 }
 
 #[cfg(test)]
