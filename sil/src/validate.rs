@@ -229,6 +229,9 @@ pub fn spiral_checks(s: &Summary) -> Vec<Check> {
     ]
 }
 
+/// The quantity of [`motor_checks`]' line-tension row, by which [`validate`] finds it.
+pub const MAX_LINE_TENSION: &str = "max line tension (thesis ≈ 13)";
+
 /// Rows on the motors (thesis §11.3): tension and line power of a motor-in-the-loop run,
 /// against the bands of issue 3 (7–16 N for the thesis' ≈ 13 N; 0.05–3 W for its 1.3 /
 /// 0.75 / 0.14 W, which it differentiates numerically).
@@ -237,7 +240,7 @@ pub fn motor_checks(s: &Summary, scenario: &'static str, thesis_power_w: f64) ->
     vec![
         check(
             "§11.3",
-            "max line tension (thesis ≈ 13)",
+            MAX_LINE_TENSION,
             scenario,
             13.0,
             Some(s.max_line_tension_n),
@@ -522,6 +525,21 @@ fn nine_dof_maneuver_ratios(seed: u64) -> Result<Option<TurnErrorRatios>, Valida
     Ok(pairs.and_then(|p| TurnErrorRatios::mean(&p)))
 }
 
+/// `rows` with the row of `quantity`, if it fails, marked as the documented deviation
+/// `reference` ([`Check::deviation`]); the rows are found by their quantity, not their
+/// place, and keep their order.
+fn mark_deviation(rows: Vec<Check>, quantity: &str, reference: &'static str) -> Vec<Check> {
+    rows.into_iter()
+        .map(|row| {
+            if row.quantity == quantity {
+                row.deviation(reference)
+            } else {
+                row
+            }
+        })
+        .collect()
+}
+
 /// Fly every validation scenario and compare.
 pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> {
     let fly_scenario = |sc: &scenario::LoadedScenario| {
@@ -554,11 +572,11 @@ pub fn validate(seed: u64, progress: bool) -> Result<Vec<Check>, ValidateError> 
         let s = fly(name)?;
         checks.extend(wind_checks(&s, name));
         if name == "blast_of_wind" {
-            let mut rows = motor_checks(&s, name, 0.14);
-            rows[0] = rows[0]
-                .clone()
-                .deviation("README, \"Validation against the thesis\": line tension in the blast of wind");
-            checks.extend(rows);
+            checks.extend(mark_deviation(
+                motor_checks(&s, name, 0.14),
+                MAX_LINE_TENSION,
+                "README, \"Validation against the thesis\": line tension in the blast of wind",
+            ));
         }
     }
     checks.extend(attitude_checks(&fly("gust_uncontrolled")?, &fly("gust_attitude")?));
@@ -708,5 +726,30 @@ mod tests {
         assert!(table.contains("7–16"), "{table}");
         assert!(table.contains("DEVIATES") && table.contains("FAIL"), "{table}");
         assert!(table.contains("1 passed, 1 failed, 1 deviates"), "{table}");
+    }
+
+    #[test]
+    fn a_deviation_is_marked_on_the_row_of_its_quantity_whatever_the_order_of_the_rows() {
+        let tension = check("§11.3", MAX_LINE_TENSION, "x", 13.0, Some(20.0), 0.0, "in", "N").within(7.0, 16.0);
+        let power = check("§11.3", "max line power", "x", 0.14, Some(9.0), 0.0, "in", "W").within(0.05, 3.0);
+        for rows in [
+            vec![tension.clone(), power.clone()],
+            vec![power.clone(), tension.clone()],
+        ] {
+            let order: Vec<&str> = rows.iter().map(|r| r.quantity).collect();
+            let marked = mark_deviation(rows.clone(), MAX_LINE_TENSION, "README");
+            let by_key = |q: &str| marked.iter().find(|r| r.quantity == q).unwrap();
+            assert_eq!(by_key(MAX_LINE_TENSION).known_deviation, Some("README"), "{order:?}");
+            assert_eq!(by_key("max line power").known_deviation, None, "{order:?}");
+            let kept: Vec<&str> = marked.iter().map(|r| r.quantity).collect();
+            assert_eq!(kept, order, "the rows keep their order");
+            assert!(format_table(&marked).contains("0 passed, 1 failed, 1 deviates"));
+        }
+        // A passing row of that quantity stays a pass.
+        let passing = check("§11.3", MAX_LINE_TENSION, "x", 13.0, Some(10.0), 0.0, "in", "N").within(7.0, 16.0);
+        assert_eq!(
+            mark_deviation(vec![passing], MAX_LINE_TENSION, "README")[0].known_deviation,
+            None
+        );
     }
 }
