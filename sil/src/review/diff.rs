@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use interfaces::{BusMessage, Topic};
 use serde_json::Value as Json;
 
-use super::replay::SignalDiff;
+use super::replayer::SignalDiff;
 
 /// The fields of a bus message as JSON (the variant's struct, not the enum wrapper).
 #[must_use]

@@ -20,13 +20,13 @@ use crate::scenario::{self, LoadedScenario, ScenarioOrigin};
 mod diff;
 mod export;
 mod log_data;
-mod replay;
+mod replayer;
 mod what_if;
 
 pub use diff::{bus_json, flatten_json};
 pub use export::{export_csv, ExportReport};
 pub use log_data::{load_flight, summary_from_log, FlightData, LogSummary};
-pub use replay::{replay, replay_with_stop, Divergence, ReplayOptions, ReplayReport, SignalDiff};
+pub use replayer::{replay, replay_with_stop, Divergence, ReplayOptions, ReplayReport, SignalDiff};
 
 /// Why a log could not be reviewed.
 #[derive(Debug)]

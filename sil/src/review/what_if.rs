@@ -2,7 +2,7 @@
 
 use crate::scenario::{self, LoadedScenario};
 
-use super::replay::ReplayOptions;
+use super::replayer::ReplayOptions;
 use super::ReviewError;
 
 /// The scenario with the what-if overrides applied.
