@@ -42,7 +42,7 @@ pub struct Check {
     pub unit: &'static str,
     /// Within tolerance.
     pub pass: bool,
-    /// A failing row whose gap is analysed in the README and awaits a decision (the
+    /// A failing row whose gap is analysed in the README and accepted by the owner as a documented deviation (the
     /// reference to read); it is reported as `DEVIATES` and does not fail the exit status.
     pub known_deviation: Option<&'static str>,
 }
@@ -177,7 +177,7 @@ pub fn format_table(checks: &[Check]) -> String {
         s.push('\n');
     } else {
         s.push_str(&format!(
-            ", {} deviate{} from the thesis' bar (documented, open):\n",
+            ", {} deviate{} from the thesis' bar (documented, accepted):\n",
             deviations.len(),
             if deviations.len() == 1 { "s" } else { "" }
         ));
