@@ -340,6 +340,7 @@ impl WindPredictor {
         let last = self.history.last().copied();
         self.history.truncate(n);
         if let (true, Some(l)) = (odd, last) {
+            // Half the capacity is free after the truncation: the push cannot fail.
             let _ = self.history.push(l);
         }
         self.bin_length_s *= 2.0;
@@ -423,6 +424,7 @@ impl WindPredictor {
         if !self.start_job(time_s) {
             return false;
         }
+        // Unbounded budget: the job runs to its end here; the work it reports is not needed.
         let _ = self.job.advance(u32::MAX);
         self.conclude_job(time_s)
     }
