@@ -7,10 +7,15 @@
 //! - `/foxglove/tf` (`foxglove.FrameTransforms`, `TRUTH_LOG_RATE_HZ`): frames `canopy` and
 //!   `payload` in `titan_ned` (x North, y East, z down), both at the joint C, rotated by
 //!   the canopy and payload attitudes (3-2-1 Euler angles → quaternion), for the 3D panel.
-//! - `/json/fsw/telemetry`, `/json/fsw/actuator`, `/json/fsw/nav`,
-//!   `/json/fsw/atmosphere` ([`JSON_LOG_RATE_HZ`]): the fields of the fsw messages
-//!   (estimates, commands, ψ_cmd, δa desired/commanded, voltages, covariance, wind and
-//!   density estimates); NaN is `null`.
+//! - `/json` + the topic's name for every bus topic ([`JSON_LOG_RATE_HZ`], at most the
+//!   truth rate): the fields of each message as JSON, NaN as `null`. The fsw's outputs
+//!   (`/json/fsw/telemetry`, `/json/fsw/actuator`, `/json/fsw/nav`, `/json/fsw/atmosphere`,
+//!   `/json/fsw/payload_torque`: estimates, commands, ψ_cmd, δa, voltages, covariance, wind
+//!   and density estimates, counters) and what the fsw saw (`/json/plant/gyro`,
+//!   `/json/plant/attitude`, `/json/plant/nav_fix`, `/json/plant/air_data`,
+//!   `/json/plant/motor`, `/json/plant/wheels`, `/json/plant/tick`: the sensor samples as
+//!   sent), so that a stock viewer shows the fsw's inputs beside the truth; the `/bus`
+//!   blocks themselves are ours to decode.
 //! - The plant truth (`/plant/truth`, JSON already) carries the truth states,
 //!   deflections, line tensions, pointing angles and the true wind.
 //!
@@ -188,13 +193,34 @@ fn timestamp(time_us: u64) -> Json {
     json!({"sec": time_us / 1_000_000, "nsec": (time_us % 1_000_000) * 1000})
 }
 
-/// The fsw topics mirrored as JSON, with their channel names.
-const MIRRORED: [(interfaces::Topic, &str); 4] = [
-    (interfaces::Topic::Telemetry, "/json/fsw/telemetry"),
-    (interfaces::Topic::Actuator, "/json/fsw/actuator"),
-    (interfaces::Topic::Nav, "/json/fsw/nav"),
-    (interfaces::Topic::Atmosphere, "/json/fsw/atmosphere"),
-];
+/// The topics mirrored as JSON: every bus topic, in [`interfaces::Topic::ALL`] order.
+const MIRRORED: [interfaces::Topic; interfaces::Topic::ALL.len()] = interfaces::Topic::ALL;
+
+/// The JSON mirror channel of `topic`: `/json` + its name (`/json/plant/gyro`).
+#[must_use]
+pub fn mirror_channel(topic: interfaces::Topic) -> String {
+    format!("/json{}", topic.name())
+}
+
+/// A message of `topic` with every field at its default, the sample its schema is
+/// derived from.
+fn default_message(topic: interfaces::Topic) -> BusMessage {
+    use interfaces::Topic;
+    match topic {
+        Topic::Gyro => BusMessage::Gyro(Default::default()),
+        Topic::Attitude => BusMessage::Attitude(Default::default()),
+        Topic::NavFix => BusMessage::NavFix(Default::default()),
+        Topic::AirData => BusMessage::AirData(Default::default()),
+        Topic::Motor => BusMessage::Motor(Default::default()),
+        Topic::Wheels => BusMessage::Wheels(Default::default()),
+        Topic::Tick => BusMessage::Tick(Default::default()),
+        Topic::Actuator => BusMessage::Actuator(Default::default()),
+        Topic::Telemetry => BusMessage::Telemetry(Default::default()),
+        Topic::PayloadTorque => BusMessage::PayloadTorque(Default::default()),
+        Topic::Nav => BusMessage::Nav(Default::default()),
+        Topic::Atmosphere => BusMessage::Atmosphere(Default::default()),
+    }
+}
 
 /// The reviewer channels of one log and their sequence counters.
 #[derive(Debug)]
@@ -211,13 +237,8 @@ impl JsonChannels {
         let location = writer.add_json_channel("/foxglove/location", "foxglove.LocationFix", &location_fix_schema())?;
         let tf = writer.add_json_channel("/foxglove/tf", "foxglove.FrameTransforms", &frame_transforms_schema())?;
         let mut mirrors = [0u16; MIRRORED.len()];
-        for (slot, (topic, name)) in mirrors.iter_mut().zip(MIRRORED) {
-            let sample = match topic {
-                interfaces::Topic::Telemetry => BusMessage::Telemetry(Default::default()),
-                interfaces::Topic::Actuator => BusMessage::Actuator(Default::default()),
-                interfaces::Topic::Nav => BusMessage::Nav(Default::default()),
-                _ => BusMessage::Atmosphere(Default::default()),
-            };
+        for (slot, topic) in mirrors.iter_mut().zip(MIRRORED) {
+            let sample = default_message(topic);
             let schema = document(
                 topic.type_name(),
                 &format!(
@@ -227,7 +248,7 @@ impl JsonChannels {
                 ),
                 schema_of(&bus_json(&sample)),
             );
-            *slot = writer.add_json_channel(name, topic.type_name(), &schema)?;
+            *slot = writer.add_json_channel(&mirror_channel(topic), topic.type_name(), &schema)?;
         }
         Ok(Self {
             location,
@@ -243,13 +264,13 @@ impl JsonChannels {
         s
     }
 
-    /// Take one bus message: mirrored when it is an fsw output due at [`JSON_LOG_RATE_HZ`].
+    /// Take one bus message: mirrored when it is due at [`JSON_LOG_RATE_HZ`].
     pub fn bus(&mut self, writer: &mut LogWriter, msg: &BusMessage) -> Result<(), LogError> {
         let time_us = msg.header().time_us;
         if !is_due(time_us, JSON_LOG_RATE_HZ) {
             return Ok(());
         }
-        let Some(i) = MIRRORED.iter().position(|(t, _)| *t == msg.topic()) else {
+        let Some(i) = MIRRORED.iter().position(|t| *t == msg.topic()) else {
             return Ok(());
         };
         let bytes = serde_json::to_vec(&bus_json(msg)).map_err(|source| writer.json_error(source))?;

@@ -316,6 +316,13 @@ fn every_channel_decodes_with_the_mcap_reader_and_json_matches_its_schema() {
         "/json/fsw/actuator",
         "/json/fsw/nav",
         "/json/fsw/atmosphere",
+        "/json/fsw/payload_torque",
+        "/json/plant/gyro",
+        "/json/plant/attitude",
+        "/json/plant/nav_fix",
+        "/json/plant/air_data",
+        "/json/plant/motor",
+        "/json/plant/tick",
         "/fsw/actuator",
         "/plant/gyro",
     ] {
@@ -325,6 +332,10 @@ fn every_channel_decodes_with_the_mcap_reader_and_json_matches_its_schema() {
     assert_eq!(per_topic["/plant/truth"], 3000);
     assert_eq!(per_topic["/foxglove/tf"], 3000);
     assert_eq!(per_topic["/json/fsw/telemetry"], 1500);
+    // What the fsw saw, mirrored at the same rate: the 10 Hz fix and the 50 Hz air data
+    // alike.
+    assert_eq!(per_topic["/json/plant/nav_fix"], 1500);
+    assert_eq!(per_topic["/json/plant/air_data"], 1500);
     assert_eq!(per_topic["/foxglove/location"], 300);
     assert_eq!(per_topic["/fsw/telemetry"], 30_000);
     // Schemas reject a message of the wrong shape (the validation can fail).

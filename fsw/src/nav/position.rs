@@ -38,6 +38,8 @@
 
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 
+use crate::math::all_finite;
+
 /// \[s\] Longest single prediction step of the quadrature.
 const MAX_SUBSTEP_S: f64 = 0.5;
 /// Most sub-steps of one prediction (a longer gap predicts only this far).
@@ -143,10 +145,6 @@ impl Default for PosVelFilter {
     }
 }
 
-fn finite3(m: &Matrix3<f32>) -> bool {
-    m.iter().all(|v| v.is_finite())
-}
-
 impl PosVelFilter {
     /// Not initialised: waits for the first fix.
     #[must_use]
@@ -220,7 +218,10 @@ impl PosVelFilter {
             }
             ax.p = (ax.p + ax.p.transpose()) * 0.5;
         }
-        if next.iter().all(|a| a.x.iter().all(|v| v.is_finite()) && finite3(&a.p)) {
+        if next
+            .iter()
+            .all(|a| all_finite(a.x.as_slice()) && all_finite(a.p.as_slice()))
+        {
             *axes = next;
         }
         self.time_us = t_us;
@@ -279,7 +280,11 @@ impl PosVelFilter {
             ax.x.x += ax.anchor_m - zp;
             ax.anchor_m = *zp;
         }
-        if !(nis.is_finite() && next.iter().all(|a| a.x.iter().all(|v| v.is_finite()) && finite3(&a.p))) {
+        if !(nis.is_finite()
+            && next
+                .iter()
+                .all(|a| all_finite(a.x.as_slice()) && all_finite(a.p.as_slice())))
+        {
             return false;
         }
         *axes = next;

@@ -13,7 +13,8 @@ use super::reader::RECORD_LENGTH_LIMIT;
 use super::{Damage, LogItem, MessageRef, StreamEnd, BUS_BLOCK_ENCODING};
 use crate::bus_block::{decode_block, BlockRecord};
 
-/// `/replay` + the topic's name, for the records of a [`REPLAY_BUS_TOPIC`] block.
+/// `/replay` + the topic's name, for the replayed records of a bus block (a message that
+/// `sil replay` recomputed, [`BlockRecord::replayed`]).
 fn replay_topic_name(topic: Topic) -> &'static str {
     static NAMES: std::sync::LazyLock<Vec<String>> =
         std::sync::LazyLock::new(|| Topic::ALL.iter().map(|t| format!("/replay{}", t.name())).collect());
@@ -374,14 +375,14 @@ struct ChunkHeader<'a> {
 const CHUNK_FIXED_FIELDS_LEN: u64 = 8 + 8 + 8 + 4 + 4;
 
 impl ChunkHeader<'_> {
-    /// The placeholder header the mcap writer puts before a chunk's data while it writes
-    /// it (sizes and CRC all ones), to be replaced when the chunk ends.
     /// The record length these fields give: the fixed fields, the compression name, the
     /// compressed size field and the data.
     fn record_len(&self) -> Option<u64> {
         (CHUNK_FIXED_FIELDS_LEN + self.compression.len() as u64 + 8).checked_add(self.compressed_size)
     }
 
+    /// This is the placeholder header the mcap writer puts before a chunk's data while it
+    /// writes it (sizes and CRC all ones), to be replaced when the chunk ends.
     fn is_unfinished(&self) -> bool {
         self.uncompressed_size == u64::MAX && self.compressed_size == u64::MAX && self.uncompressed_crc == u32::MAX
     }

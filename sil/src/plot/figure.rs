@@ -6,13 +6,13 @@ use plotters::prelude::*;
 use super::sampling::{split_finite, stride, thin};
 use super::{SkippedFigure, MAX_POINTS_PER_LINE};
 
-/// [px] figure width.
+/// \[px\] figure width.
 pub(super) const WIDTH: u32 = 1200;
-/// [px] height of one panel of a figure.
+/// \[px\] height of one panel of a figure.
 pub(super) const PANEL_HEIGHT: u32 = 380;
-/// [px] height of the figure title.
+/// \[px\] height of the figure title.
 pub(super) const TITLE_HEIGHT: u32 = 44;
-/// [px] height of one caption line at the bottom of a figure.
+/// \[px\] height of one caption line at the bottom of a figure.
 pub(super) const CAPTION_LINE_HEIGHT: u32 = 20;
 /// Characters per caption line.
 pub(super) const CAPTION_LINE_CHARS: usize = 150;
