@@ -612,6 +612,38 @@ fn the_foxglove_layout_plots_fields_that_a_log_has() {
 }
 
 #[test]
+fn a_message_index_whose_opcode_reads_as_a_message_is_damage() {
+    // Found by `make fuzz-log`: bit 1 of a message index's opcode (0x07) makes it a
+    // message record (0x05) outside any chunk, whose body parses as a message of the
+    // index's channel. The writer keeps every message in a chunk: such a record is damage,
+    // and what was read before it is an exact prefix.
+    let (bytes, intact) = small_log();
+    let mut pos = 8usize;
+    let mut first_index_after_chunk = None;
+    let mut seen_chunk = false;
+    while pos + 9 <= bytes.len() {
+        let op = bytes[pos];
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap()) as usize;
+        if op == 0x06 {
+            seen_chunk = true;
+        } else if op == 0x07 && seen_chunk {
+            first_index_after_chunk = Some(pos);
+            break;
+        }
+        pos += 9 + len;
+    }
+    let at = first_index_after_chunk.expect("the log has message indexes after its first chunk");
+    let mut b = bytes.clone();
+    b[at] ^= 0x02;
+    let (msgs, damage) = read_mutated(&b, "index_as_message.mcap").unwrap();
+    let damage = damage.expect("the stray message record is reported");
+    assert!(damage.reason.contains("outside any chunk"), "{}", damage.reason);
+    assert_eq!(damage.offset, at as u64);
+    assert!(msgs.len() < intact.len());
+    assert_eq!(msgs[..], intact[..msgs.len()], "an exact prefix");
+}
+
+#[test]
 fn a_changed_byte_in_the_stored_scenario_is_damage_not_a_divergence() {
     // The scenario lives in a metadata record, outside the chunks and their CRCs; the
     // data section's CRC (MCAP DataEnd) covers it.

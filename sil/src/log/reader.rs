@@ -276,6 +276,17 @@ pub fn stream_log(path: &Path, mut on_item: impl FnMut(LogItem<'_>) -> ControlFl
                 );
             }
             break;
+        } else if opcode == op::MESSAGE {
+            // The writer puts every message in a chunk (CRC-checked); one outside is a
+            // record whose opcode byte changed (a message index reads as a message of its
+            // channel).
+            walker.damage(
+                pos,
+                format!(
+                    "a message record at byte {pos} outside any chunk: a SIL log keeps every message in a chunk, so a record there is damaged"
+                ),
+            );
+            ControlFlow::Break(())
         } else {
             match mcap::parse_record(opcode, &body) {
                 Ok(record) => walker.record(record, pos, &mut on_item),

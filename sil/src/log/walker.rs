@@ -84,6 +84,20 @@ impl Walker {
             }
             Record::Channel(c) => {
                 let block = c.message_encoding == BUS_BLOCK_ENCODING;
+                if let Some(known) = self.channels.get(&c.id) {
+                    if known.topic != c.topic || known.block != block {
+                        // The writer declares each channel once; a second, different
+                        // declaration is a damaged record read as a channel.
+                        self.damage(
+                            offset,
+                            format!(
+                                "channel {} is declared again as {:?} (it was {:?}): a damaged record",
+                                c.id, c.topic, known.topic
+                            ),
+                        );
+                        return ControlFlow::Break(());
+                    }
+                }
                 self.channels.insert(c.id, ChannelInfo { topic: c.topic, block });
                 ControlFlow::Continue(())
             }
