@@ -248,7 +248,7 @@ impl Fsw {
                 nav_fix_stale_ticks: nav.stale_ticks,
             },
             payload_torque,
-            nav: self.nav_telemetry(header),
+            nav: self.nav_telemetry(header, &nav.payload),
             atmosphere,
         };
         self.last
@@ -303,8 +303,9 @@ impl Fsw {
         }
     }
 
-    /// The navigation filter's view of this tick, for the bus.
-    fn nav_telemetry(&self, header: Header) -> NavTelemetry {
+    /// The navigation filter's view of this tick, for the bus (the payload attitude as
+    /// this tick's [`nav::NavOutput`] has it).
+    fn nav_telemetry(&self, header: Header, payload: &nav::PayloadAttitudeEstimate) -> NavTelemetry {
         let mut cov = [f32::NAN; 21];
         if let Some(p) = self.nav.position_velocity_covariance() {
             let mut k = 0;
@@ -322,9 +323,9 @@ impl Fsw {
             header,
             position_velocity_covariance: cov,
             heading_sigma_rad: self.nav.canopy_euler_sigma_rad()[2],
-            euler_payload_est_rad: self.nav.payload_euler_rad().unwrap_or(none3),
-            omega_payload_filtered_radps: self.nav.payload_gyro_filtered_radps().unwrap_or(none3),
-            gyro_bias_est_radps: self.nav.gyro_bias_radps(),
+            euler_payload_est_rad: payload.euler_rad.unwrap_or(none3),
+            omega_payload_filtered_radps: payload.gyro_filtered_radps.unwrap_or(none3),
+            gyro_bias_est_radps: payload.gyro_bias_radps,
             filtering: self.nav.mode() == nav::NavMode::Filter,
             fix_nis: self.nav.fix_nis(),
             samples_rejected: self.nav.rejected_samples(),
