@@ -6,6 +6,7 @@
 //! this tick's navigation estimate. All of it is pure: the same state and time give the
 //! same δa.
 
+pub mod landing;
 pub mod lateral;
 pub mod ndi;
 pub mod params;

@@ -1,0 +1,470 @@
+//! The landing planner: homing, energy management, final approach into the wind.
+//!
+//! Geometry. The approach line runs through the target T along the approach heading χ
+//! (into the wind near the ground w_g: χ = atan2(−w_gE, −w_gN), û = [cos χ, sin χ]). Flying
+//! into the wind, final starts downwind of T: the energy-management point is
+//! C = T − L·û (L = `final_length_m`), re-placed at every plan as the wind estimate drifts.
+//! (Issue 20 says "kept upwind": the pattern is held at C against the drift by a
+//! ground-referenced orbit; a pattern upwind of T could not end in a glide *into* the wind
+//! that reaches T.)
+//!
+//! * **Homing**: the ground track towards C (towards T before the first plan), the heading
+//!   wind-corrected by the crab angle −asin(w_⊥/V_h) as [`crate::guidance::CrabLaw`]. Enters
+//!   energy management within the pattern radius of C.
+//! * **Energy management**: a clockwise ground-referenced orbit about C of radius
+//!   R_p = `pattern_radius_factor`·R(h) (R from [`super::glide`]), the track the tangent plus
+//!   atan((r − R_p)/R_p) towards the circle. Leaves for final when the reach along the line,
+//!   e = A + (P + D − T)·û (the overshoot of a straight glide on χ, [`super::predict`]), less
+//!   the turn onto χ, R·(|Δψ| − sin|Δψ|) (the along-û progress a turn of Δψ at radius R
+//!   loses against flying straight) and the intercept back to the line from the offset the
+//!   turn leaves, is at most `final_margin_m`.
+//! * **Final**: χ frozen; the track χ + clamp(s·θ − atan(y/L_la), ±offset_max), y the
+//!   cross-track offset (right positive). The surplus e is burnt by weaving: θ =
+//!   acos(1 − e/A) shortens the along-line reach by e, the side s flipping at
+//!   |y| > `final_weave_half_width_m`. A homing vehicle too low for the detour via C
+//!   (e − turn ≤ margin + |PC| + |CT| − |PT| on the straight-in line) goes straight in: χ =
+//!   the bearing to T.
+//! * **Retargeting**: when T is outside the footprint (outside final), the planner homes on
+//!   the reachable point nearest T ([`Footprint::nearest_reachable`]), `retargeted` with
+//!   [`RetargetReason::OutsideFootprint`].
+//!
+//! Replanning: every `replan_period_s` a job snapshots the state and integrates one
+//! prediction ([`PREDICTION_STEPS`] steps, [`STEPS_PER_TICK`] per tick), then builds the
+//! footprint and takes the phase decisions (K headings and one ground-wind evaluation): at
+//! most [`MAX_WORK_PER_TICK`] evaluations per tick, done in [`PLAN_TICKS`] ticks; a job
+//! still running at the next period finishes first. The tick's command is closed-form on the
+//! latest plan. First step: Homing on T, no plan, the first job started.
+
+use crate::config::ConfigError;
+use crate::guidance::landing::predict::{glide_step, touchdown_from};
+use crate::guidance::landing::{
+    Footprint, Glide, GlideInput, GlideParams, GlidePerformance, LandingParams, WindBelow, WindBlend, WindBlendParams,
+    WindInput, FOOTPRINT_HEADINGS, PREDICTION_STEPS,
+};
+use crate::math::wrap_pi;
+use crate::model::VehicleParams;
+
+/// Prediction steps per tick.
+pub const STEPS_PER_TICK: usize = 16;
+/// Largest evaluations (prediction steps, footprint headings, wind evaluations) per tick.
+pub const MAX_WORK_PER_TICK: u32 = 17;
+/// Ticks of one plan.
+pub const PLAN_TICKS: usize = PREDICTION_STEPS.div_ceil(STEPS_PER_TICK) + 1;
+const _: () = assert!(STEPS_PER_TICK as u32 <= MAX_WORK_PER_TICK);
+// The finishing tick: K headings and one ground-wind evaluation.
+const _: () = assert!((FOOTPRINT_HEADINGS as u32) < MAX_WORK_PER_TICK);
+const _: () = assert!(PLAN_TICKS <= 10, "a plan must finish within 10 ticks (0.1 s at 100 Hz)");
+
+/// Phase of the landing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LandingPhase {
+    /// Towards the energy-management point (or the retargeted aim point).
+    Homing,
+    /// Burning altitude in the pattern about the energy-management point.
+    EnergyManagement,
+    /// On the approach line to the target.
+    Final,
+}
+
+/// Why the planner flies somewhere else than the target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum RetargetReason {
+    /// The target is reached as planned.
+    None,
+    /// The target is outside the reachable footprint.
+    OutsideFootprint,
+}
+
+/// What the planner knows in one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerInput {
+    /// \[s\] time of the tick.
+    pub time_s: f32,
+    /// \[m\] [North, East] position from the release point.
+    pub position_ne_m: [f32; 2],
+    /// \[m\] altitude above the ground.
+    pub altitude_m: f32,
+    /// \[rad\] canopy heading, continuous (unwrapped).
+    pub heading_rad: f32,
+    /// \[m/s\] horizontal airspeed (see [`GlideInput`]).
+    pub airspeed_horizontal_mps: f32,
+    /// \[m/s\] sink rate through the air, positive down.
+    pub sink_rate_mps: f32,
+    /// \[1\] density estimate / model density here (1 or NaN: none).
+    pub density_scale: f32,
+    /// \[m/s\] [North, East] wind estimate here.
+    pub wind_ne_mps: [f32; 2],
+    /// Profile fit [a1, a2, a3, θ] of 13.33 (NaN: none), see [`WindInput`].
+    pub wind_profile_fit: [f32; 4],
+}
+
+/// What the planner commands and reports in one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerOutput {
+    /// Phase after this tick.
+    pub phase: LandingPhase,
+    /// \[rad\] heading command on the continuous heading (for `NdiHeading`); NaN when the
+    /// input is not usable.
+    pub heading_cmd_rad: f32,
+    /// \[m\] [North, East] touchdown of a straight glide on the heading of the last plan.
+    pub predicted_touchdown_ne_m: [f32; 2],
+    /// \[s\] time to go of that glide.
+    pub time_to_go_s: f32,
+    /// \[m\] horizontal distance to the aim point.
+    pub distance_to_go_m: f32,
+    /// \[rad\] approach heading χ (into the ground wind; frozen on final).
+    pub approach_heading_rad: f32,
+    /// \[m\] along-line overshoot e of a straight glide on χ (positive: beyond the target).
+    pub along_track_error_m: f32,
+    /// The aim point is not the target.
+    pub retargeted: bool,
+    /// Why.
+    pub retarget_reason: RetargetReason,
+    /// \[m\] [North, East] point flown to: C (homing), T (final), the nearest reachable
+    /// point (retargeted).
+    pub aim_point_ne_m: [f32; 2],
+    /// \[m\] [North, East] energy-management point C.
+    pub pattern_center_ne_m: [f32; 2],
+    /// \[m\] pattern radius R_p.
+    pub pattern_radius_m: f32,
+    /// Evaluations this tick (≤ [`MAX_WORK_PER_TICK`]).
+    pub work_this_tick: u32,
+    /// Plans completed so far.
+    pub plans_done: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Job {
+    active: bool,
+    step: usize,
+    from_ne_m: [f32; 2],
+    altitude_m: f32,
+    heading_rad: f32,
+    glide: GlidePerformance,
+    wind: WindBelow,
+    air_m: f32,
+    drift_ne_m: [f32; 2],
+    time_s: f32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Plan {
+    valid: bool,
+    job: Job,
+    footprint: Option<Footprint>,
+}
+
+/// The planner (state: phase, latest plan, running job).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandingPlanner {
+    p: LandingParams,
+    glide: Glide,
+    blend: WindBlend,
+    target: [f32; 2],
+    phase: LandingPhase,
+    reason: RetargetReason,
+    aim: [f32; 2],
+    center: [f32; 2],
+    chi_rad: f32,
+    weave_side: f32,
+    radius_m: f32,
+    next_plan_s: f32,
+    plans_done: u32,
+    job: Job,
+    plan: Plan,
+}
+
+impl LandingPlanner {
+    /// The planner with its parameters (checked) and the on-board vehicle's density model.
+    pub fn new(params: &LandingParams, vehicle: &VehicleParams) -> Result<Self, ConfigError> {
+        params.validate()?;
+        GlideParams::from_landing(params, vehicle).validate()?;
+        Ok(Self::from_checked(params, vehicle))
+    }
+
+    /// [`LandingPlanner::new`] for parameters already checked.
+    #[must_use]
+    pub(crate) fn from_checked(params: &LandingParams, vehicle: &VehicleParams) -> Self {
+        let glide = Glide::from_checked(&GlideParams::from_landing(params, vehicle));
+        Self::fresh(
+            *params,
+            glide,
+            WindBlend::from_checked(&WindBlendParams::from_landing(params)),
+        )
+    }
+
+    /// The state after `new`, with its (stateless) glide model and wind blend.
+    fn fresh(p: LandingParams, glide: Glide, blend: WindBlend) -> Self {
+        let target = [p.target_north_m, p.target_east_m];
+        let job = Job {
+            active: false,
+            step: 0,
+            from_ne_m: [0.0; 2],
+            altitude_m: 0.0,
+            heading_rad: 0.0,
+            glide: GlidePerformance::INVALID,
+            wind: WindBelow::CALM,
+            air_m: 0.0,
+            drift_ne_m: [0.0; 2],
+            time_s: 0.0,
+        };
+        Self {
+            p,
+            glide,
+            blend,
+            target,
+            phase: LandingPhase::Homing,
+            reason: RetargetReason::None,
+            aim: target,
+            center: target,
+            chi_rad: f32::NAN,
+            weave_side: 1.0,
+            radius_m: f32::NAN,
+            next_plan_s: f32::NEG_INFINITY,
+            plans_done: 0,
+            job,
+            plan: Plan {
+                valid: false,
+                job,
+                footprint: None,
+            },
+        }
+    }
+
+    /// Back to the state after `new`.
+    pub fn reset(&mut self) {
+        *self = Self::fresh(self.p, self.glide, self.blend);
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> LandingPhase {
+        self.phase
+    }
+
+    /// \[m\] along-line overshoot e = A + (P + D − T)·û of a straight glide on `chi` (plan).
+    fn overshoot(&self, chi: f32) -> f32 {
+        let j = &self.plan.job;
+        let (s, c) = libm::sincosf(chi);
+        let q = [
+            j.from_ne_m[0] + j.drift_ne_m[0] - self.target[0],
+            j.from_ne_m[1] + j.drift_ne_m[1] - self.target[1],
+        ];
+        j.air_m + q[0] * c + q[1] * s
+    }
+
+    /// \[m\] along-û reach lost by turning from `psi` onto `chi` at radius R, R·(|Δ| − sin|Δ|),
+    /// plus the intercept back to the line from the offset after the turn, y' = y −
+    /// sgn(Δ)·R·(1 − cos Δ), flown at the largest offset θ_m: |y'|·(1 − cos θ_m)/sin θ_m.
+    fn turn_loss(&self, pos: [f32; 2], psi: f32, chi: f32) -> f32 {
+        let r = self.plan.job.glide.turn_radius_m;
+        let d = wrap_pi(chi - psi);
+        let (s, c) = libm::sincosf(chi);
+        let y = -s * (pos[0] - self.target[0]) + c * (pos[1] - self.target[1]);
+        let y_after = y - libm::copysignf(r * (1.0 - libm::cosf(d)), d);
+        let (sm, cm) = libm::sincosf(self.p.final_max_offset_deg.to_radians().max(1e-3));
+        r * (d.abs() - libm::sinf(d.abs())) + y_after.abs() * (1.0 - cm) / sm
+    }
+
+    /// Finish the job: footprint, approach geometry, phase decisions.
+    fn finish(&mut self, x: &PlannerInput) -> u32 {
+        let j = self.job;
+        self.plan = Plan {
+            valid: true,
+            job: j,
+            footprint: Some(Footprint::from_glide(j.from_ne_m, j.air_m, j.drift_ne_m)),
+        };
+        self.job.active = false;
+        self.plans_done += 1;
+        self.radius_m = self.p.pattern_radius_factor * j.glide.turn_radius_m;
+        let wg = j.wind.at(0.0);
+        if self.phase != LandingPhase::Final {
+            if wg[0] * wg[0] + wg[1] * wg[1] > 0.01 {
+                self.chi_rad = libm::atan2f(-wg[1], -wg[0]);
+            } else if self.chi_rad.is_nan() {
+                self.chi_rad = bearing(x.position_ne_m, self.target);
+            }
+            let (s, c) = libm::sincosf(self.chi_rad);
+            let l = self.p.final_length_m;
+            self.center = [self.target[0] - l * c, self.target[1] - l * s];
+            let inside = self.plan.footprint.is_some_and(|f| f.contains(self.target));
+            if !inside {
+                self.reason = RetargetReason::OutsideFootprint;
+                self.phase = LandingPhase::Homing;
+                self.aim = self
+                    .plan
+                    .footprint
+                    .map_or(self.target, |f| f.nearest_reachable(self.target));
+                return FOOTPRINT_HEADINGS as u32 + 1;
+            }
+            self.reason = RetargetReason::None;
+            self.aim = self.center;
+            let psi = x.heading_rad;
+            let margin = self.p.final_margin_m;
+            if self.phase == LandingPhase::EnergyManagement {
+                if self.overshoot(self.chi_rad) - self.turn_loss(x.position_ne_m, psi, self.chi_rad) <= margin {
+                    self.enter_final(self.chi_rad);
+                }
+            } else {
+                let pos = x.position_ne_m;
+                let b = bearing(pos, self.target);
+                let detour = dist(pos, self.center) + dist(self.center, self.target) - dist(pos, self.target);
+                if self.overshoot(b) - self.turn_loss(pos, psi, b) <= margin + detour.max(0.0) {
+                    self.enter_final(b);
+                }
+            }
+        }
+        FOOTPRINT_HEADINGS as u32 + 1
+    }
+
+    fn enter_final(&mut self, chi: f32) {
+        self.phase = LandingPhase::Final;
+        self.chi_rad = chi;
+        self.aim = self.target;
+        self.weave_side = 1.0;
+    }
+
+    /// Start a job when due, advance the running one.
+    fn plan_work(&mut self, x: &PlannerInput, glide: GlidePerformance) -> u32 {
+        if !self.job.active && x.time_s >= self.next_plan_s && glide.valid {
+            self.next_plan_s = x.time_s + self.p.replan_period_s;
+            self.job = Job {
+                active: true,
+                step: 0,
+                from_ne_m: x.position_ne_m,
+                altitude_m: x.altitude_m.max(0.0),
+                heading_rad: x.heading_rad,
+                glide,
+                wind: self.blend.step(&WindInput {
+                    altitude_m: x.altitude_m,
+                    estimate_ne_mps: x.wind_ne_mps,
+                    profile_fit: x.wind_profile_fit,
+                }),
+                air_m: 0.0,
+                drift_ne_m: [0.0; 2],
+                time_s: 0.0,
+            };
+        }
+        if !self.job.active {
+            return 0;
+        }
+        if self.job.step >= PREDICTION_STEPS {
+            return self.finish(x);
+        }
+        let j = &mut self.job;
+        let end = (j.step + STEPS_PER_TICK).min(PREDICTION_STEPS);
+        let n = (end - j.step) as u32;
+        for i in j.step..end {
+            let (da, dd, dt) = glide_step(&j.glide, &j.wind, j.altitude_m, i);
+            j.air_m += da;
+            j.drift_ne_m[0] += dd[0];
+            j.drift_ne_m[1] += dd[1];
+            j.time_s += dt;
+        }
+        j.step = end;
+        n
+    }
+
+    /// \[rad\] the ground track of this tick's phase.
+    fn track_rad(&mut self, pos: [f32; 2]) -> f32 {
+        match self.phase {
+            LandingPhase::Homing => bearing(pos, self.aim),
+            LandingPhase::EnergyManagement => {
+                let rel = [pos[0] - self.center[0], pos[1] - self.center[1]];
+                let r = libm::sqrtf(rel[0] * rel[0] + rel[1] * rel[1]);
+                // Clockwise tangent of the radial r̂ = (n, e) is (−e, n); inward is right.
+                let tangent = libm::atan2f(rel[0], -rel[1]);
+                let rp = self.radius_m.max(1.0);
+                tangent + libm::atanf((r - rp) / rp)
+            }
+            LandingPhase::Final => {
+                let (s, c) = libm::sincosf(self.chi_rad);
+                let rel = [pos[0] - self.target[0], pos[1] - self.target[1]];
+                let y = -s * rel[0] + c * rel[1];
+                let max = self.p.final_max_offset_deg.to_radians();
+                let a = self.plan.job.air_m.max(1.0);
+                let e = self.overshoot(self.chi_rad);
+                let theta = libm::acosf((1.0 - e / a).clamp(libm::cosf(max), 1.0));
+                if self.weave_side * y > self.p.final_weave_half_width_m {
+                    self.weave_side = -self.weave_side;
+                }
+                let off = self.weave_side * theta - libm::atanf(y / self.p.final_lookahead_m);
+                self.chi_rad + off.clamp(-max, max)
+            }
+        }
+    }
+
+    /// One tick (see the module doc); the first step homes on the target and starts a plan.
+    pub fn step(&mut self, x: &PlannerInput) -> PlannerOutput {
+        let ok = x.position_ne_m.iter().all(|v| v.is_finite()) && x.altitude_m.is_finite() && x.heading_rad.is_finite();
+        let mut work = 0;
+        let mut heading_cmd_rad = f32::NAN;
+        if ok {
+            let glide = self.glide.step(&GlideInput {
+                altitude_m: x.altitude_m,
+                airspeed_horizontal_mps: x.airspeed_horizontal_mps,
+                sink_rate_mps: x.sink_rate_mps,
+                density_scale: x.density_scale,
+            });
+            work = self.plan_work(x, glide);
+            let pos = x.position_ne_m;
+            if self.phase == LandingPhase::Homing
+                && self.reason == RetargetReason::None
+                && self.plan.valid
+                && dist(pos, self.center) <= self.radius_m
+            {
+                self.phase = LandingPhase::EnergyManagement;
+            }
+            let track = self.track_rad(pos);
+            // Crab into the cross wind (as CrabLaw): heading = track − asin(w⊥ / V_h).
+            let (s, c) = libm::sincosf(track);
+            let w = x.wind_ne_mps;
+            let cross = if w[0].is_finite() && w[1].is_finite() {
+                -s * w[0] + c * w[1]
+            } else {
+                0.0
+            };
+            let v = if x.airspeed_horizontal_mps > 0.1 {
+                x.airspeed_horizontal_mps
+            } else {
+                0.1
+            };
+            let psi_c = track - libm::asinf((cross / v).clamp(-0.95, 0.95));
+            heading_cmd_rad = x.heading_rad + wrap_pi(psi_c - x.heading_rad);
+        }
+        let j = &self.plan.job;
+        let (td, t_go, e) = if self.plan.valid {
+            let t = touchdown_from(j.from_ne_m, j.air_m, j.drift_ne_m, j.time_s, j.heading_rad);
+            (t.touchdown_ne_m, t.time_to_go_s, self.overshoot(self.chi_rad))
+        } else {
+            ([f32::NAN; 2], f32::NAN, f32::NAN)
+        };
+        PlannerOutput {
+            phase: self.phase,
+            heading_cmd_rad,
+            predicted_touchdown_ne_m: td,
+            time_to_go_s: t_go,
+            distance_to_go_m: if ok { dist(x.position_ne_m, self.aim) } else { f32::NAN },
+            approach_heading_rad: self.chi_rad,
+            along_track_error_m: e,
+            retargeted: self.reason != RetargetReason::None,
+            retarget_reason: self.reason,
+            aim_point_ne_m: self.aim,
+            pattern_center_ne_m: self.center,
+            pattern_radius_m: self.radius_m,
+            work_this_tick: work,
+            plans_done: self.plans_done,
+        }
+    }
+}
+
+/// \[rad\] bearing from `a` to `b`, from North.
+fn bearing(a: [f32; 2], b: [f32; 2]) -> f32 {
+    libm::atan2f(b[1] - a[1], b[0] - a[0])
+}
+
+/// \[m\] distance from `a` to `b`.
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    libm::hypotf(b[0] - a[0], b[1] - a[1])
+}
