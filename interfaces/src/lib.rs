@@ -31,8 +31,10 @@ pub use commands::{ActuatorCommand, PayloadTorqueCommand};
 pub use messages::{BusMessage, Header, TickSync, Topic};
 pub use nav::{AirData, NavFix};
 pub use sensors::{AttitudeSample, GyroSample, MotorTelemetry, WheelTelemetry};
-pub use telemetry::{AtmosphereTelemetry, FswMode, FswTelemetry, NavTelemetry};
+pub use telemetry::{
+    AtmosphereTelemetry, FswMode, FswTelemetry, LandingPhase, LandingTelemetry, NavTelemetry, RetargetReason,
+};
 
 /// Version of the message schema. Bump on any change of a message's fields or order;
 /// it is written into every log so a replay can refuse a log it cannot decode.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;

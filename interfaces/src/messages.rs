@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, FswTelemetry, GyroSample, MotorTelemetry, NavFix,
-    NavTelemetry, PayloadTorqueCommand, WheelTelemetry,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, FswTelemetry, GyroSample, LandingTelemetry,
+    MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, WheelTelemetry,
 };
 
 /// Header carried by every message.
@@ -62,6 +62,8 @@ pub enum BusMessage {
     Nav(NavTelemetry),
     /// fsw → ground: atmosphere-estimation telemetry.
     Atmosphere(AtmosphereTelemetry),
+    /// fsw → ground: landing-planner telemetry (mode `landing_site`).
+    Landing(LandingTelemetry),
 }
 
 /// Topic of a message: its stable name in logs and its direction.
@@ -91,11 +93,13 @@ pub enum Topic {
     Nav,
     /// `/fsw/atmosphere`
     Atmosphere,
+    /// `/fsw/landing`
+    Landing,
 }
 
 impl Topic {
     /// All topics, in a fixed order.
-    pub const ALL: [Topic; 12] = [
+    pub const ALL: [Topic; 13] = [
         Topic::Gyro,
         Topic::Attitude,
         Topic::NavFix,
@@ -108,6 +112,7 @@ impl Topic {
         Topic::PayloadTorque,
         Topic::Nav,
         Topic::Atmosphere,
+        Topic::Landing,
     ];
 
     /// Stable log channel name.
@@ -126,6 +131,7 @@ impl Topic {
             Topic::PayloadTorque => "/fsw/payload_torque",
             Topic::Nav => "/fsw/nav",
             Topic::Atmosphere => "/fsw/atmosphere",
+            Topic::Landing => "/fsw/landing",
         }
     }
 
@@ -135,7 +141,7 @@ impl Topic {
     pub const fn from_fsw(self) -> bool {
         matches!(
             self,
-            Topic::Actuator | Topic::Telemetry | Topic::PayloadTorque | Topic::Nav | Topic::Atmosphere
+            Topic::Actuator | Topic::Telemetry | Topic::PayloadTorque | Topic::Nav | Topic::Atmosphere | Topic::Landing
         )
     }
 
@@ -155,6 +161,7 @@ impl Topic {
             Topic::PayloadTorque => "interfaces::PayloadTorqueCommand",
             Topic::Nav => "interfaces::NavTelemetry",
             Topic::Atmosphere => "interfaces::AtmosphereTelemetry",
+            Topic::Landing => "interfaces::LandingTelemetry",
         }
     }
 }
@@ -176,6 +183,7 @@ impl BusMessage {
             BusMessage::PayloadTorque(_) => Topic::PayloadTorque,
             BusMessage::Nav(_) => Topic::Nav,
             BusMessage::Atmosphere(_) => Topic::Atmosphere,
+            BusMessage::Landing(_) => Topic::Landing,
         }
     }
 
@@ -195,6 +203,7 @@ impl BusMessage {
             BusMessage::PayloadTorque(m) => &m.header,
             BusMessage::Nav(m) => &m.header,
             BusMessage::Atmosphere(m) => &m.header,
+            BusMessage::Landing(m) => &m.header,
         }
     }
 }

@@ -61,6 +61,9 @@ pub const NAV_TELEMETRY_RATE_HZ: u32 = 10;
 /// prediction, density). The estimators run every tick; the filtered wind has a 0.1 Hz
 /// cut-off and the density filter a time scale of minutes.
 pub const ATMOSPHERE_TELEMETRY_RATE_HZ: u32 = 10;
+/// \[Hz\] Landing-planner telemetry rate (`LandingTelemetry`, mode `landing_site` only):
+/// the planner replans at 1 Hz and its commands change on the time scale of turns.
+pub const LANDING_TELEMETRY_RATE_HZ: u32 = 10;
 /// \[Hz\] Rate at which the SIL records plant truth to the log.
 pub const TRUTH_LOG_RATE_HZ: u32 = 10;
 

@@ -20,6 +20,9 @@ pub enum FswMode {
     LateralTrackHold,
     /// Crab-and-intercept heading law on the nominal ground track, through the NDI loop.
     CrabTrackHold,
+    /// Landing at a chosen site: homing, energy management, final approach into the wind
+    /// (`LandingTelemetry` says which phase).
+    LandingSite,
 }
 
 /// Flight-software telemetry, one per tick.
@@ -119,4 +122,68 @@ pub struct AtmosphereTelemetry {
     pub density_est_kg_m3: f32,
     /// [kg/m³] 1-σ of the density estimate. Invalid: NaN.
     pub density_sigma_kg_m3: f32,
+}
+
+/// Phase of a landing at a chosen site.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum LandingPhase {
+    /// Towards the energy-management point (or the retargeted aim point).
+    #[default]
+    Homing,
+    /// Burning altitude in the pattern about the energy-management point.
+    EnergyManagement,
+    /// On the approach line into the wind, to touchdown.
+    Final,
+}
+
+/// Why the landing planner flies somewhere else than the target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RetargetReason {
+    /// Not retargeted: the target is reachable.
+    #[default]
+    None,
+    /// The target is outside the reachable footprint of the last plan: the aim point is
+    /// the reachable point nearest the target.
+    OutsideFootprint,
+}
+
+/// Landing-planner telemetry (guidance mode `landing_site`), at `LANDING_TELEMETRY_RATE_HZ`;
+/// sent only in that mode. Positions [North, East] from the release point's surface
+/// projection, headings from North.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct LandingTelemetry {
+    /// Header.
+    pub header: Header,
+    /// Phase after this tick.
+    pub phase: LandingPhase,
+    /// The aim point is not the target.
+    pub retargeted: bool,
+    /// Why.
+    pub retarget_reason: RetargetReason,
+    /// \[m\] [North, East] target of the scenario.
+    pub target_ne_m: [f32; 2],
+    /// \[m\] [North, East] point flown to: the energy-management point (homing), the
+    /// target (final), the nearest reachable point (retargeted).
+    pub aim_point_ne_m: [f32; 2],
+    /// \[m\] [North, East] touchdown of a straight glide on the heading of the last plan.
+    /// Invalid: NaN (no plan yet).
+    pub predicted_touchdown_ne_m: [f32; 2],
+    /// \[s\] time to go of that glide. Invalid: NaN.
+    pub time_to_go_s: f32,
+    /// \[m\] horizontal distance to the aim point. Invalid: NaN.
+    pub distance_to_go_m: f32,
+    /// \[rad\] approach heading χ of final (into the estimated ground wind; frozen on
+    /// final). Invalid: NaN.
+    pub approach_heading_rad: f32,
+    /// \[m\] along-line overshoot of a straight glide on χ: positive beyond the target.
+    /// Invalid: NaN.
+    pub along_track_error_m: f32,
+    /// \[m\] offset from the approach line, right of χ positive. Invalid: NaN.
+    pub cross_track_error_m: f32,
+    /// \[m\] [North, East] centre of the energy-management pattern.
+    pub pattern_center_ne_m: [f32; 2],
+    /// \[m\] radius of the pattern. Invalid: NaN (no plan yet).
+    pub pattern_radius_m: f32,
+    /// Plans completed so far.
+    pub plans_done: u32,
 }

@@ -8,7 +8,8 @@ use interfaces::wire::{
 };
 use interfaces::{
     ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, TickSync, Topic, WheelTelemetry,
+    Header, LandingPhase, LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, RetargetReason,
+    TickSync, Topic, WheelTelemetry,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -228,6 +229,23 @@ fn samples() -> Vec<BusMessage> {
             density_est_kg_m3: 0.21,
             density_sigma_kg_m3: 0.01,
         }),
+        BusMessage::Landing(LandingTelemetry {
+            header: h(11, 110_000),
+            phase: LandingPhase::EnergyManagement,
+            retargeted: false,
+            retarget_reason: RetargetReason::None,
+            target_ne_m: [25_000.0, -8_000.0],
+            aim_point_ne_m: [23_100.0, -8_600.0],
+            predicted_touchdown_ne_m: [61_000.0, 12_000.0],
+            time_to_go_s: 4_321.5,
+            distance_to_go_m: 350.0,
+            approach_heading_rad: -2.8,
+            along_track_error_m: 41_000.0,
+            cross_track_error_m: -12.5,
+            pattern_center_ne_m: [23_100.0, -8_600.0],
+            pattern_radius_m: 366.0,
+            plans_done: 4_100,
+        }),
     ]
 }
 
@@ -338,6 +356,23 @@ fn worst_cases() -> Vec<BusMessage> {
             density_est_kg_m3: f,
             density_sigma_kg_m3: f,
         }),
+        BusMessage::Landing(LandingTelemetry {
+            header: hd,
+            phase: LandingPhase::Final,
+            retargeted: true,
+            retarget_reason: RetargetReason::OutsideFootprint,
+            target_ne_m: [f; 2],
+            aim_point_ne_m: [f; 2],
+            predicted_touchdown_ne_m: [f; 2],
+            time_to_go_s: f,
+            distance_to_go_m: f,
+            approach_heading_rad: f,
+            along_track_error_m: f,
+            cross_track_error_m: f,
+            pattern_center_ne_m: [f; 2],
+            pattern_radius_m: f,
+            plans_done: u32::MAX,
+        }),
     ]
 }
 
@@ -362,6 +397,7 @@ fn stream_of(n: usize) -> (Vec<BusMessage>, Vec<u8>) {
             BusMessage::PayloadTorque(x) => x.header.seq = seq,
             BusMessage::Nav(x) => x.header.seq = seq,
             BusMessage::Atmosphere(x) => x.header.seq = seq,
+            BusMessage::Landing(x) => x.header.seq = seq,
         }
         stream.extend_from_slice(&frame_of(&m));
         msgs.push(m);
@@ -499,6 +535,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::PayloadTorque, 1 + 15 + 12 + 2),
         (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1 + 4 + 5),
         (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 4 * 5 + 8),
+        (Topic::Landing, 1 + 15 + 3 + 24 + 20 + 8 + 4 + 5),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {

@@ -219,6 +219,7 @@ fn default_message(topic: interfaces::Topic) -> BusMessage {
         Topic::PayloadTorque => BusMessage::PayloadTorque(Default::default()),
         Topic::Nav => BusMessage::Nav(Default::default()),
         Topic::Atmosphere => BusMessage::Atmosphere(Default::default()),
+        Topic::Landing => BusMessage::Landing(Default::default()),
     }
 }
 

@@ -3,7 +3,8 @@
 
 use crate::{
     ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, TickSync, WheelTelemetry,
+    Header, LandingPhase, LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, RetargetReason,
+    TickSync, WheelTelemetry,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -40,6 +41,7 @@ const WHEELS: usize = HEADER + 3 * F32 + BOOL;
 const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
 const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL + F32 + VARINT_U32;
 const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + 4 * VARINT_U32 + 2 * F32;
+const LANDING: usize = HEADER + TAG + BOOL + TAG + 3 * 2 * F32 + 5 * F32 + 2 * F32 + F32 + VARINT_U32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -69,6 +71,7 @@ pub const MAX_MESSAGE_LEN: usize = TAG
         PAYLOAD_TORQUE,
         NAV,
         ATMOSPHERE,
+        LANDING,
     ]);
 
 /// Length of the CRC-32 appended to the postcard body, in bytes.
@@ -296,6 +299,36 @@ fn wire_size_tripwire(msg: &BusMessage) {
                 density_est_kg_m3,
                 density_sigma_kg_m3,
             );
+        }
+        BusMessage::Landing(LandingTelemetry {
+            header: h,
+            phase,
+            retargeted,
+            retarget_reason,
+            target_ne_m,
+            aim_point_ne_m,
+            predicted_touchdown_ne_m,
+            time_to_go_s,
+            distance_to_go_m,
+            approach_heading_rad,
+            along_track_error_m,
+            cross_track_error_m,
+            pattern_center_ne_m,
+            pattern_radius_m,
+            plans_done,
+        }) => {
+            header(h);
+            // Both enums stay 1 byte while they have fewer than 128 (unit) variants.
+            let _: (&LandingPhase, &bool, &RetargetReason) = (phase, retargeted, retarget_reason);
+            let _: (&[f32; 2], &[f32; 2], &[f32; 2]) = (target_ne_m, aim_point_ne_m, predicted_touchdown_ne_m);
+            let _: (&f32, &f32, &f32, &f32, &f32) = (
+                time_to_go_s,
+                distance_to_go_m,
+                approach_heading_rad,
+                along_track_error_m,
+                cross_track_error_m,
+            );
+            let _: (&[f32; 2], &f32, &u32) = (pattern_center_ne_m, pattern_radius_m, plans_done);
         }
     }
 }

@@ -68,6 +68,7 @@ pub(super) fn topic_prefix(topic: Topic) -> &'static str {
         Topic::PayloadTorque => "payload_torque",
         Topic::Nav => "nav",
         Topic::Atmosphere => "atmosphere",
+        Topic::Landing => "landing",
         _ => "message",
     }
 }

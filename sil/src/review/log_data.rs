@@ -116,6 +116,8 @@ pub struct FlightData {
     pub nav: Vec<interfaces::NavTelemetry>,
     /// Atmosphere telemetry (`ATMOSPHERE_TELEMETRY_RATE_HZ`).
     pub atmosphere: Vec<interfaces::AtmosphereTelemetry>,
+    /// Landing-planner telemetry (`LANDING_TELEMETRY_RATE_HZ`, mode `landing_site` only).
+    pub landing: Vec<interfaces::LandingTelemetry>,
     /// Motor telemetry (pulley angles, currents).
     pub motor: Vec<interfaces::MotorTelemetry>,
     /// The end-of-flight record (`None` for a log cut short).
@@ -136,6 +138,7 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
         actuator: Vec::new(),
         nav: Vec::new(),
         atmosphere: Vec::new(),
+        landing: Vec::new(),
         motor: Vec::new(),
         end: None,
         summary: s.summary,
@@ -152,6 +155,7 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
                     BusMessage::Actuator(a) => data.actuator.push(a),
                     BusMessage::Nav(n) => data.nav.push(n),
                     BusMessage::Atmosphere(a) => data.atmosphere.push(a),
+                    BusMessage::Landing(l) => data.landing.push(l),
                     BusMessage::Motor(mt) => data.motor.push(mt),
                     _ => {}
                 }
