@@ -2,7 +2,8 @@
 //!
 //! **One shape for every component** (see `shared/CONVENTIONS.md`): the navigator
 //! ([`nav::Navigator`]), the atmosphere estimators ([`estimation`]: wind, its forward
-//! prediction, density), the guidance laws ([`guidance`]: NDI heading, lateral PD, crab),
+//! prediction, density), the guidance laws ([`guidance`]: NDI heading, lateral PD, crab,
+//! the landing planner),
 //! the command shaper and motor loops ([`control`]) and the payload attitude law
 //! ([`attitude`]) each own their parameters from `new(&Params) -> Result<Self,
 //! ConfigError>` (checked once; a `from_checked` twin for a validated [`FswConfig`]), have
@@ -10,8 +11,8 @@
 //! states what its first step does.
 //!
 //! [`Fsw`] holds them and [`Fsw::step`] is one tick as the data flows: ingest (the
-//! [`InputAssembler`] has made the [`FswInputs`]) → navigate → guide → shape and control →
-//! estimate the atmosphere → point the payload → publish ([`FswOutputs`]). It is pure and
+//! [`InputAssembler`] has made the [`FswInputs`]) → navigate → estimate the atmosphere →
+//! guide → shape and control → point the payload → publish ([`FswOutputs`]). It is pure and
 //! deterministic — the same inputs and state give the same outputs on every target — and
 //! takes its time from the [`interfaces::TickSync`] in the inputs, never from a clock.
 //! [`Fsw::new`] checks the configuration ([`FswConfig::validated`], then the infallible
@@ -39,8 +40,12 @@ pub use config::{ConfigError, FswConfig, ValidConfig};
 pub use ingest::{FswInputs, InputAssembler};
 
 use interfaces::{
-    ActuatorCommand, AtmosphereTelemetry, BusMessage, FswMode, FswTelemetry, Header, NavTelemetry, PayloadTorqueCommand,
+    ActuatorCommand, AtmosphereTelemetry, BusMessage, FswMode, FswTelemetry, Header, LandingTelemetry, NavTelemetry,
+    PayloadTorqueCommand,
 };
+
+/// Most messages the fsw sends in one tick ([`FswOutputs::bus_messages`]).
+pub const MAX_BUS_MESSAGES_PER_TICK: usize = 6;
 
 /// Everything the fsw emits in one tick. On an attitude sub-tick of the fast payload loop
 /// only `payload_torque` is new; the other fields repeat the last fsw tick's.
@@ -56,21 +61,28 @@ pub struct FswOutputs {
     pub nav: NavTelemetry,
     /// Atmosphere estimates of this tick (wind, its forward prediction, density).
     pub atmosphere: AtmosphereTelemetry,
+    /// Landing-planner state of this tick (mode `landing_site`; otherwise, or before the
+    /// planner has run, the last one with this tick's header).
+    pub landing: LandingTelemetry,
 }
 
 impl FswOutputs {
     /// The messages the fsw transmits for this tick, in bus order: the actuator command,
     /// the telemetry and the payload torque every tick; the navigation and atmosphere
     /// telemetry on the ticks due at `NAV_TELEMETRY_RATE_HZ` / `ATMOSPHERE_TELEMETRY_RATE_HZ`
-    /// (by the tick's time); on an attitude sub-tick (a time between fsw ticks) the payload
-    /// torque alone. Every runner (SIL, PIL firmware) sends exactly these.
+    /// (by the tick's time), and in mode `landing_site` the landing telemetry at
+    /// `LANDING_TELEMETRY_RATE_HZ`; on an attitude sub-tick (a time between fsw ticks) the
+    /// payload torque alone. Every runner (SIL, PIL firmware) sends exactly these.
     #[must_use]
-    pub fn bus_messages(&self) -> [Option<BusMessage>; 5] {
-        use interfaces::rates::{is_due, ATMOSPHERE_TELEMETRY_RATE_HZ, FSW_RATE_HZ, NAV_TELEMETRY_RATE_HZ};
+    pub fn bus_messages(&self) -> [Option<BusMessage>; MAX_BUS_MESSAGES_PER_TICK] {
+        use interfaces::rates::{
+            is_due, ATMOSPHERE_TELEMETRY_RATE_HZ, FSW_RATE_HZ, LANDING_TELEMETRY_RATE_HZ, NAV_TELEMETRY_RATE_HZ,
+        };
         let sub_tick_us = self.payload_torque.header.time_us;
         if !is_due(sub_tick_us, FSW_RATE_HZ) {
             return [
                 Some(BusMessage::PayloadTorque(self.payload_torque)),
+                None,
                 None,
                 None,
                 None,
@@ -84,6 +96,8 @@ impl FswOutputs {
             Some(BusMessage::PayloadTorque(self.payload_torque)),
             is_due(time_us, NAV_TELEMETRY_RATE_HZ).then_some(BusMessage::Nav(self.nav)),
             is_due(time_us, ATMOSPHERE_TELEMETRY_RATE_HZ).then_some(BusMessage::Atmosphere(self.atmosphere)),
+            (self.telemetry.mode == FswMode::LandingSite && is_due(time_us, LANDING_TELEMETRY_RATE_HZ))
+                .then_some(BusMessage::Landing(self.landing)),
         ]
     }
 }
@@ -127,7 +141,7 @@ impl Fsw {
                 &config.density,
             ),
             r_cp_canopy_body_m: model.r_cp_m().into(),
-            guidance: guidance::Guidance::from_checked(&config.guidance, model),
+            guidance: guidance::Guidance::from_checked(&config.guidance, &config.vehicle),
             shaper: control::CommandShaper::from_checked(&config.motors),
             motors: control::MotorLoops::from_checked(&config.motors),
             attitude: attitude::AttitudeLaw::from_checked(&config.attitude),
@@ -178,7 +192,20 @@ impl Fsw {
         }
         let header = self.next_header(time_us);
 
-        // Guide.
+        // Estimate the atmosphere. The lever arm only where the wind is computed (a fix
+        // with air data, 10 Hz).
+        let wind_due = inputs.nav_fix.is_some() && inputs.air_data.is_some();
+        let atmosphere = self.atmosphere.step(&estimation::AtmosphereInput {
+            inputs,
+            header,
+            air_point_velocity_ned_mps: if wind_due {
+                self.air_point_velocity_ned_mps(nav.model_state.as_ref())
+            } else {
+                None
+            },
+        });
+
+        // Guide (the landing planner on this tick's atmosphere estimates).
         let g = if self.mode == FswMode::Init {
             guidance::GuidanceOutput::NONE
         } else {
@@ -191,6 +218,7 @@ impl Fsw {
                     position_ne_m: [e.position_ned_m[0], e.position_ned_m[1]],
                     velocity_ne_mps: [e.velocity_ned_mps[0], e.velocity_ned_mps[1]],
                 }),
+                atmosphere: Some(&atmosphere),
             })
         };
 
@@ -202,19 +230,6 @@ impl Fsw {
         let motors = self.motors.step(&control::MotorLoopInput {
             delta_a_m: delta_a_cmd_m,
             pulley_angle_rad: nav.pulley_angles_rad,
-        });
-
-        // Estimate the atmosphere. The lever arm only where the wind is computed (a fix
-        // with air data, 10 Hz).
-        let wind_due = inputs.nav_fix.is_some() && inputs.air_data.is_some();
-        let atmosphere = self.atmosphere.step(&estimation::AtmosphereInput {
-            inputs,
-            header,
-            air_point_velocity_ned_mps: if wind_due {
-                self.air_point_velocity_ned_mps(nav.model_state.as_ref())
-            } else {
-                None
-            },
         });
 
         // Point the payload.
@@ -250,6 +265,13 @@ impl Fsw {
             payload_torque,
             nav: self.nav_telemetry(header, &nav.payload),
             atmosphere,
+            landing: g.landing.map_or(
+                LandingTelemetry {
+                    header,
+                    ..self.last.landing
+                },
+                |l| l.telemetry(header),
+            ),
         };
         self.last
     }

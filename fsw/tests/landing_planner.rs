@@ -147,14 +147,17 @@ fn fly(
     let dt = 0.1;
     let mut outs = Vec::new();
     let mut track_vs_wind = Vec::new();
+    let mut last_rate = 0.0;
     while s.h > 0.0 {
         let g = truth.at(s.h);
         let w = wind(s.h);
         let out = planner.step(&PlannerInput {
             time_s: s.t,
+            dt_s: dt,
             position_ne_m: s.pos,
             altitude_m: s.h,
             heading_rad: s.psi,
+            yaw_rate_radps: last_rate,
             airspeed_horizontal_mps: g.airspeed_horizontal_mps,
             sink_rate_mps: g.sink_rate_mps,
             density_scale: 1.0,
@@ -162,6 +165,7 @@ fn fly(
             wind_profile_fit: fit,
         });
         let rate = (out.heading_cmd_rad - s.psi).clamp(-g.turn_rate_radps, g.turn_rate_radps);
+        last_rate = rate;
         s.psi += rate * dt;
         let v = [
             g.airspeed_horizontal_mps * s.psi.cos() + w[0],
@@ -279,9 +283,11 @@ fn reset_mid_run_gives_the_first_step_again() {
     let mut pl = planner([1500.0, 2000.0]);
     let x = PlannerInput {
         time_s: 0.0,
+        dt_s: 0.01,
         position_ne_m: [0.0, 0.0],
         altitude_m: 3000.0,
         heading_rad: 0.0,
+        yaw_rate_radps: 0.0,
         airspeed_horizontal_mps: 6.5,
         sink_rate_mps: 3.8,
         density_scale: 1.0,

@@ -51,7 +51,7 @@ const CONFIG_MAX_LEN: usize = 4096;
 /// Bytes asked of the host per `SYS_READ`.
 const RX_CHUNK: usize = 512;
 /// Frames the fsw sends per tick, at most (`FswOutputs::bus_messages`).
-const TX_FRAMES: usize = 5;
+const TX_FRAMES: usize = fsw::MAX_BUS_MESSAGES_PER_TICK;
 
 const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 

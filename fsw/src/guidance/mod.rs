@@ -15,9 +15,12 @@ pub use lateral::{CrabInput, CrabLaw, CrabParams, LateralPd, LateralPdOutput, La
 pub use ndi::{NdiHeading, NdiInput, NdiOutput, NdiParams};
 pub use params::{GuidanceMode, GuidanceParams, HeadingStep, MAX_HEADING_STEPS};
 
+use interfaces::AtmosphereTelemetry;
+
 use crate::config::ConfigError;
+use crate::guidance::landing::{LandingPlanner, PlannerInput, PlannerOutput};
 use crate::math::wrap_pi;
-use crate::model::{ModelState, OnboardModel};
+use crate::model::{ModelState, OnboardModel, VehicleParams};
 
 /// Heading command of `profile` at `time_s`: the latest step that has started; `None`
 /// before the first.
@@ -41,6 +44,9 @@ pub struct GuidanceInput<'a> {
     pub state: Option<&'a ModelState>,
     /// Position and velocity of C; `None` until a navigation fix has arrived.
     pub track: Option<TrackState>,
+    /// This tick's atmosphere estimates (wind, its profile fit, density), for the landing
+    /// planner; `None`: not known.
+    pub atmosphere: Option<&'a AtmosphereTelemetry>,
 }
 
 /// What guidance commands in one tick.
@@ -56,6 +62,8 @@ pub struct GuidanceOutput {
     pub yaw_rate_cmd_radps: f32,
     /// Clipped at δ_max.
     pub saturated: bool,
+    /// The landing planner's output (mode `landing_site`, once state and fix are known).
+    pub landing: Option<PlannerOutput>,
 }
 
 impl GuidanceOutput {
@@ -66,6 +74,7 @@ impl GuidanceOutput {
         heading_cmd_rad: f32::NAN,
         yaw_rate_cmd_radps: f32::NAN,
         saturated: false,
+        landing: None,
     };
 
     /// A deflection asked for directly (not through the NDI loop), clipped to ±`max_m`.
@@ -79,32 +88,37 @@ impl GuidanceOutput {
     }
 }
 
-/// The mode logic around the laws. Stateless: [`Guidance::reset`] has nothing to clear;
-/// without a state or a fix the mode commands zero (first step included).
+/// The mode logic around the laws. The laws hold no state; the landing planner does
+/// (phase, plan), cleared by [`Guidance::reset`]. Without a state or a fix the mode
+/// commands zero (first step included).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guidance {
     params: GuidanceParams,
     ndi: NdiHeading,
     lateral: LateralPd,
     crab: CrabLaw,
+    landing: LandingPlanner,
 }
 
 impl Guidance {
-    /// Guidance for the parameters (checked) with the on-board model.
-    pub fn new(params: &GuidanceParams, model: OnboardModel) -> Result<Self, ConfigError> {
+    /// Guidance for the parameters (checked) with the on-board vehicle model.
+    pub fn new(params: &GuidanceParams, vehicle: &VehicleParams) -> Result<Self, ConfigError> {
         params.validate()?;
-        Ok(Self::from_checked(params, model))
+        vehicle.validate()?;
+        Ok(Self::from_checked(params, vehicle))
     }
 
     /// [`Guidance::new`] for parameters already checked.
     #[must_use]
     #[inline(always)]
-    pub(crate) fn from_checked(params: &GuidanceParams, model: OnboardModel) -> Self {
+    pub(crate) fn from_checked(params: &GuidanceParams, vehicle: &VehicleParams) -> Self {
+        let model = OnboardModel::new(vehicle);
         Self {
             params: params.clone(),
             ndi: NdiHeading::from_checked(&NdiParams::from_guidance(params), model),
             lateral: LateralPd::from_checked(&LateralPdParams::from_guidance(params)),
             crab: CrabLaw::from_checked(&CrabParams::from_guidance(params)),
+            landing: LandingPlanner::from_checked(&params.landing, vehicle),
         }
     }
 
@@ -114,11 +128,49 @@ impl Guidance {
         &self.params
     }
 
-    /// Back to the state after `new` (the laws hold no state).
+    /// Back to the state after `new`.
     pub fn reset(&mut self) {
         self.ndi.reset();
         self.lateral.reset();
         self.crab.reset();
+        self.landing.reset();
+    }
+
+    /// What the landing planner is given this tick: the navigation estimate of C, the
+    /// air velocity of P in NED (from the measured airspeed, α, β and the canopy attitude),
+    /// the canopy yaw rate, and the atmosphere estimates (the density as a scale of the
+    /// on-board model's).
+    fn planner_input(
+        &self,
+        time_s: f32,
+        dt_s: f32,
+        state: &ModelState,
+        track: &TrackState,
+        atmosphere: Option<&AtmosphereTelemetry>,
+    ) -> PlannerInput {
+        let v = crate::math::rotation_g_to_body(&state.euler_canopy_rad).transpose()
+            * nalgebra::Vector3::from(state.air_velocity_canopy_body_mps);
+        let (wind_ne_mps, wind_profile_fit, density_scale) = match atmosphere {
+            Some(a) => (
+                [a.wind_filtered_ned_mps[0], a.wind_filtered_ned_mps[1]],
+                a.wind_profile_fit,
+                a.density_est_kg_m3 / self.ndi.model().density(state.altitude_m),
+            ),
+            None => ([f32::NAN; 2], [f32::NAN; 4], f32::NAN),
+        };
+        PlannerInput {
+            time_s,
+            dt_s,
+            position_ne_m: track.position_ne_m,
+            altitude_m: state.altitude_m,
+            heading_rad: state.heading_continuous_rad,
+            yaw_rate_radps: state.omega_canopy_radps[2],
+            airspeed_horizontal_mps: libm::hypotf(v.x, v.y),
+            sink_rate_mps: v.z,
+            density_scale,
+            wind_ne_mps,
+            wind_profile_fit,
+        }
     }
 
     /// The NDI law towards `heading_cmd_rad`; zero deflection (command still reported) when
@@ -136,6 +188,7 @@ impl Guidance {
                 heading_cmd_rad,
                 yaw_rate_cmd_radps: o.yaw_rate_cmd_radps,
                 saturated: o.saturated,
+                landing: None,
             },
             None => GuidanceOutput {
                 heading_cmd_rad,
@@ -146,7 +199,7 @@ impl Guidance {
 
     /// One tick of the configured mode.
     #[must_use]
-    pub fn step(&self, input: &GuidanceInput<'_>) -> GuidanceOutput {
+    pub fn step(&mut self, input: &GuidanceInput<'_>) -> GuidanceOutput {
         let p = &self.params;
         match p.mode {
             GuidanceMode::Ballistic => GuidanceOutput::NONE,
@@ -192,6 +245,22 @@ impl Guidance {
                     };
                 };
                 self.fly_heading(state, psi_c, input.dt_s)
+            }
+            GuidanceMode::LandingSite => {
+                let (Some(state), Some(track)) = (input.state, input.track) else {
+                    return GuidanceOutput::NONE;
+                };
+                let x = self.planner_input(input.time_s, input.dt_s, state, &track, input.atmosphere);
+                let plan = self.landing.step(&x);
+                let out = if plan.heading_cmd_rad.is_finite() {
+                    self.fly_heading(state, plan.heading_cmd_rad, input.dt_s)
+                } else {
+                    GuidanceOutput::NONE
+                };
+                GuidanceOutput {
+                    landing: Some(plan),
+                    ..out
+                }
             }
         }
     }

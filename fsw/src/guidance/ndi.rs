@@ -104,6 +104,12 @@ impl NdiHeading {
         &self.params
     }
 
+    /// The on-board model the law inverts.
+    #[must_use]
+    pub fn model(&self) -> &OnboardModel {
+        &self.model
+    }
+
     /// Back to the state after `new` (the law holds no state).
     pub fn reset(&mut self) {}
 

@@ -5,6 +5,7 @@ use heapless::Vec;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{check, ConfigError};
+use crate::guidance::landing::LandingParams;
 use crate::guidance::{CrabParams, LateralPdParams, NdiParams};
 
 /// Maximum number of steps in a heading profile.
@@ -26,6 +27,9 @@ pub enum GuidanceMode {
     /// Hold the nominal ground track by a heading command fed to the NDI loop: crab into
     /// the estimated cross wind, plus an intercept angle towards the track (our law).
     CrabTrackHold,
+    /// Land at the target of `[fsw.guidance.landing]`: homing, energy management, final
+    /// approach into the wind ([`crate::guidance::landing`]), through the NDI loop.
+    LandingSite,
 }
 
 impl GuidanceMode {
@@ -39,6 +43,7 @@ impl GuidanceMode {
             Self::ConstantDeflection => FswMode::ConstantDeflection,
             Self::LateralTrackHold => FswMode::LateralTrackHold,
             Self::CrabTrackHold => FswMode::CrabTrackHold,
+            Self::LandingSite => FswMode::LandingSite,
         }
     }
 }
@@ -90,6 +95,8 @@ pub struct GuidanceParams {
     pub crab_lookahead_m: f32,
     /// \[deg\] largest intercept angle of the crab law. Default 30, range [0, 90].
     pub crab_max_intercept_deg: f32,
+    /// The landing planner of `landing_site` (`[fsw.guidance.landing]`).
+    pub landing: LandingParams,
 }
 
 impl Default for GuidanceParams {
@@ -108,6 +115,7 @@ impl Default for GuidanceParams {
             track_heading_deg: 0.0,
             crab_lookahead_m: 1000.0,
             crab_max_intercept_deg: 30.0,
+            landing: LandingParams::default(),
         }
     }
 }
@@ -119,6 +127,7 @@ impl GuidanceParams {
         NdiParams::from_guidance(self).validate()?;
         LateralPdParams::from_guidance(self).validate()?;
         CrabParams::from_guidance(self).validate()?;
+        self.landing.validate()?;
         let d = self.constant_delta_a_m;
         check("fsw.guidance.constant_delta_a_m", d, d.abs() <= 1.0, "[-1, 1]")?;
         let t = self.constant_start_time_s;

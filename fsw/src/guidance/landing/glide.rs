@@ -203,3 +203,75 @@ impl Glide {
         g
     }
 }
+
+/// \[s\] time constant of [`GlideTrim`]'s low-pass.
+pub const TRIM_TIME_CONSTANT_S: f32 = 30.0;
+/// [rad/s] largest |yaw rate| at which [`GlideTrim`] takes a sample as straight flight
+/// (0.5°/s, a third of the full-deflection rate low down).
+pub const TRIM_MAX_TURN_RATE_RADPS: f32 = 0.5 * core::f32::consts::PI / 180.0;
+
+/// One sample for [`GlideTrim`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrimInput {
+    /// \[m\] altitude of the sample.
+    pub altitude_m: f32,
+    /// \[m/s\] horizontal airspeed measured now.
+    pub airspeed_horizontal_mps: f32,
+    /// \[m/s\] sink rate through the air measured now, positive down.
+    pub sink_rate_mps: f32,
+    /// [rad/s] canopy yaw rate now.
+    pub yaw_rate_radps: f32,
+    /// \[s\] time since the last sample.
+    pub dt_s: f32,
+}
+
+/// The straight-flight (trim) airspeed and sink rate, which the prediction of a straight
+/// glide needs: a turn raises the sink rate, a gust moves both. Each sample is referred
+/// to the surface by the speed factor of the on-board density (V₀ = V(h)·e^(−k·h/2)), so
+/// samples from any altitude average, and low-passed with [`TRIM_TIME_CONSTANT_S`] while
+/// the canopy flies straight (|r| ≤ [`TRIM_MAX_TURN_RATE_RADPS`]); in a turn the value
+/// is held. First step: the first usable sample, turning or not, is taken as it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GlideTrim {
+    decay_per_m: f32,
+    /// \[m/s\] V_h, V_z at the surface; NaN before the first usable sample.
+    surface_mps: [f32; 2],
+}
+
+impl GlideTrim {
+    /// The tracker for the on-board density decay of `params`.
+    #[must_use]
+    pub fn new(params: &GlideParams) -> Self {
+        Self {
+            decay_per_m: params.density_decay_per_km * 1e-3,
+            surface_mps: [f32::NAN; 2],
+        }
+    }
+
+    /// Back to the state after `new` (nothing known).
+    pub fn reset(&mut self) {
+        self.surface_mps = [f32::NAN; 2];
+    }
+
+    /// Take a sample (unusable ones are ignored) and give (V_h, V_z) of straight flight at
+    /// the sample's altitude; NaN before any usable sample.
+    pub fn step(&mut self, x: &TrimInput) -> (f32, f32) {
+        let usable = x.altitude_m.is_finite()
+            && x.airspeed_horizontal_mps.is_finite()
+            && x.sink_rate_mps.is_finite()
+            && x.airspeed_horizontal_mps > 0.0
+            && x.sink_rate_mps > 0.0;
+        let to_surface = libm::expf(-0.5 * self.decay_per_m * x.altitude_m);
+        if usable {
+            let v = [x.airspeed_horizontal_mps * to_surface, x.sink_rate_mps * to_surface];
+            if self.surface_mps[0].is_nan() {
+                self.surface_mps = v;
+            } else if x.yaw_rate_radps.abs() <= TRIM_MAX_TURN_RATE_RADPS && x.dt_s > 0.0 {
+                let a = (x.dt_s / TRIM_TIME_CONSTANT_S).min(1.0);
+                self.surface_mps[0] += a * (v[0] - self.surface_mps[0]);
+                self.surface_mps[1] += a * (v[1] - self.surface_mps[1]);
+            }
+        }
+        (self.surface_mps[0] / to_surface, self.surface_mps[1] / to_surface)
+    }
+}

@@ -20,7 +20,7 @@ pub mod planner;
 pub mod predict;
 pub mod wind;
 
-pub use glide::{Glide, GlideInput, GlideParams, GlidePerformance, GlidePoint};
+pub use glide::{Glide, GlideInput, GlideParams, GlidePerformance, GlidePoint, GlideTrim, TrimInput};
 pub use planner::{LandingPhase, LandingPlanner, PlannerInput, PlannerOutput, RetargetReason, MAX_WORK_PER_TICK};
 pub use predict::{predict_touchdown, Footprint, Touchdown, FOOTPRINT_HEADINGS, PREDICTION_STEPS};
 pub use wind::{WindBelow, WindBlend, WindBlendParams, WindInput};
@@ -37,6 +37,13 @@ pub struct LandingParams {
     pub target_north_m: f32,
     /// \[m\] target East of the release point. Default 0, range [−1e6, 1e6].
     pub target_east_m: f32,
+    /// \[deg\] target latitude, the alternative to `target_north_m` / `target_east_m`: the
+    /// ground (the SIL's scenario loader) converts it to them before the upload, and
+    /// refuses a table that gives both. The fsw flies `target_north_m` / `target_east_m`
+    /// only. Default NaN (not given), range [−90, 90].
+    pub target_latitude_deg: f64,
+    /// \[deg\] target longitude, with `target_latitude_deg`. Default NaN, range [−360, 360].
+    pub target_longitude_deg: f64,
     /// \[deg/s\] turn rate at full deflection (δ_max) at `turn_rate_ref_altitude_m`, in the
     /// on-board model atmosphere. Default 1.5 (measured below 5 km, issue 20; thesis
     /// Fig. 10.30 "< 5 deg/s", conclusions "about 2 deg/s at zero altitude"), range (0, 90].
@@ -74,6 +81,8 @@ impl Default for LandingParams {
         Self {
             target_north_m: 0.0,
             target_east_m: 0.0,
+            target_latitude_deg: f64::NAN,
+            target_longitude_deg: f64::NAN,
             turn_rate_ref_dps: 1.5,
             turn_rate_ref_altitude_m: 0.0,
             wind_residual_band_m: 2000.0,
@@ -95,6 +104,21 @@ impl LandingParams {
         check("fsw.guidance.landing.target_north_m", t, t.abs() <= 1e6, "[-1e6, 1e6]")?;
         let t = self.target_east_m;
         check("fsw.guidance.landing.target_east_m", t, t.abs() <= 1e6, "[-1e6, 1e6]")?;
+        let (lat, lon) = (self.target_latitude_deg, self.target_longitude_deg);
+        if !(lat.is_nan() && lon.is_nan()) {
+            check(
+                "fsw.guidance.landing.target_latitude_deg",
+                lat as f32,
+                lat.abs() <= 90.0,
+                "[-90, 90], given with target_longitude_deg",
+            )?;
+            check(
+                "fsw.guidance.landing.target_longitude_deg",
+                lon as f32,
+                lon.abs() <= 360.0,
+                "[-360, 360], given with target_latitude_deg",
+            )?;
+        }
         glide::check_turn(self.turn_rate_ref_dps, self.turn_rate_ref_altitude_m)?;
         WindBlendParams::from_landing(self).validate()?;
         let v = self.final_length_m;

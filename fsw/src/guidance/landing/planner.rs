@@ -35,11 +35,14 @@
 //! still running at the next period finishes first. The tick's command is closed-form on the
 //! latest plan. First step: Homing on T, no plan, the first job started.
 
+use interfaces::{Header, LandingTelemetry};
+pub use interfaces::{LandingPhase, RetargetReason};
+
 use crate::config::ConfigError;
 use crate::guidance::landing::predict::{glide_step, touchdown_from};
 use crate::guidance::landing::{
-    Footprint, Glide, GlideInput, GlideParams, GlidePerformance, LandingParams, WindBelow, WindBlend, WindBlendParams,
-    WindInput, FOOTPRINT_HEADINGS, PREDICTION_STEPS,
+    Footprint, Glide, GlideInput, GlideParams, GlidePerformance, GlideTrim, LandingParams, TrimInput, WindBelow,
+    WindBlend, WindBlendParams, WindInput, FOOTPRINT_HEADINGS, PREDICTION_STEPS,
 };
 use crate::math::wrap_pi;
 use crate::model::VehicleParams;
@@ -55,41 +58,25 @@ const _: () = assert!(STEPS_PER_TICK as u32 <= MAX_WORK_PER_TICK);
 const _: () = assert!((FOOTPRINT_HEADINGS as u32) < MAX_WORK_PER_TICK);
 const _: () = assert!(PLAN_TICKS <= 10, "a plan must finish within 10 ticks (0.1 s at 100 Hz)");
 
-/// Phase of the landing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LandingPhase {
-    /// Towards the energy-management point (or the retargeted aim point).
-    Homing,
-    /// Burning altitude in the pattern about the energy-management point.
-    EnergyManagement,
-    /// On the approach line to the target.
-    Final,
-}
-
-/// Why the planner flies somewhere else than the target.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum RetargetReason {
-    /// The target is reached as planned.
-    None,
-    /// The target is outside the reachable footprint.
-    OutsideFootprint,
-}
-
 /// What the planner knows in one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerInput {
     /// \[s\] time of the tick.
     pub time_s: f32,
+    /// \[s\] tick period.
+    pub dt_s: f32,
     /// \[m\] [North, East] position from the release point.
     pub position_ne_m: [f32; 2],
     /// \[m\] altitude above the ground.
     pub altitude_m: f32,
     /// \[rad\] canopy heading, continuous (unwrapped).
     pub heading_rad: f32,
-    /// \[m/s\] horizontal airspeed (see [`GlideInput`]).
+    /// [rad/s] canopy yaw rate (straight flight or turn, for [`GlideTrim`]).
+    pub yaw_rate_radps: f32,
+    /// \[m/s\] horizontal airspeed measured now (turning or not: [`GlideTrim`] keeps the
+    /// straight-flight value).
     pub airspeed_horizontal_mps: f32,
-    /// \[m/s\] sink rate through the air, positive down.
+    /// \[m/s\] sink rate through the air measured now, positive down.
     pub sink_rate_mps: f32,
     /// \[1\] density estimate / model density here (1 or NaN: none).
     pub density_scale: f32,
@@ -117,10 +104,14 @@ pub struct PlannerOutput {
     pub approach_heading_rad: f32,
     /// \[m\] along-line overshoot e of a straight glide on χ (positive: beyond the target).
     pub along_track_error_m: f32,
+    /// \[m\] offset from the approach line through the target along χ, right positive.
+    pub cross_track_error_m: f32,
     /// The aim point is not the target.
     pub retargeted: bool,
     /// Why.
     pub retarget_reason: RetargetReason,
+    /// \[m\] [North, East] target.
+    pub target_ne_m: [f32; 2],
     /// \[m\] [North, East] point flown to: C (homing), T (final), the nearest reachable
     /// point (retargeted).
     pub aim_point_ne_m: [f32; 2],
@@ -160,6 +151,7 @@ struct Plan {
 pub struct LandingPlanner {
     p: LandingParams,
     glide: Glide,
+    trim: GlideTrim,
     blend: WindBlend,
     target: [f32; 2],
     phase: LandingPhase,
@@ -186,16 +178,18 @@ impl LandingPlanner {
     /// [`LandingPlanner::new`] for parameters already checked.
     #[must_use]
     pub(crate) fn from_checked(params: &LandingParams, vehicle: &VehicleParams) -> Self {
-        let glide = Glide::from_checked(&GlideParams::from_landing(params, vehicle));
+        let gp = GlideParams::from_landing(params, vehicle);
         Self::fresh(
             *params,
-            glide,
+            Glide::from_checked(&gp),
+            GlideTrim::new(&gp),
             WindBlend::from_checked(&WindBlendParams::from_landing(params)),
         )
     }
 
     /// The state after `new`, with its (stateless) glide model and wind blend.
-    fn fresh(p: LandingParams, glide: Glide, blend: WindBlend) -> Self {
+    fn fresh(p: LandingParams, glide: Glide, mut trim: GlideTrim, blend: WindBlend) -> Self {
+        trim.reset();
         let target = [p.target_north_m, p.target_east_m];
         let job = Job {
             active: false,
@@ -212,6 +206,7 @@ impl LandingPlanner {
         Self {
             p,
             glide,
+            trim,
             blend,
             target,
             phase: LandingPhase::Homing,
@@ -234,7 +229,7 @@ impl LandingPlanner {
 
     /// Back to the state after `new`.
     pub fn reset(&mut self) {
-        *self = Self::fresh(self.p, self.glide, self.blend);
+        *self = Self::fresh(self.p, self.glide, self.trim, self.blend);
     }
 
     /// The current phase.
@@ -401,10 +396,17 @@ impl LandingPlanner {
         let mut work = 0;
         let mut heading_cmd_rad = f32::NAN;
         if ok {
-            let glide = self.glide.step(&GlideInput {
+            let (v_h, v_z) = self.trim.step(&TrimInput {
                 altitude_m: x.altitude_m,
                 airspeed_horizontal_mps: x.airspeed_horizontal_mps,
                 sink_rate_mps: x.sink_rate_mps,
+                yaw_rate_radps: x.yaw_rate_radps,
+                dt_s: x.dt_s,
+            });
+            let glide = self.glide.step(&GlideInput {
+                altitude_m: x.altitude_m,
+                airspeed_horizontal_mps: v_h,
+                sink_rate_mps: v_z,
                 density_scale: x.density_scale,
             });
             work = self.plan_work(x, glide);
@@ -425,11 +427,7 @@ impl LandingPlanner {
             } else {
                 0.0
             };
-            let v = if x.airspeed_horizontal_mps > 0.1 {
-                x.airspeed_horizontal_mps
-            } else {
-                0.1
-            };
+            let v = if v_h > 0.1 { v_h } else { 0.1 };
             let psi_c = track - libm::asinf((cross / v).clamp(-0.95, 0.95));
             heading_cmd_rad = x.heading_rad + wrap_pi(psi_c - x.heading_rad);
         }
@@ -440,6 +438,12 @@ impl LandingPlanner {
         } else {
             ([f32::NAN; 2], f32::NAN, f32::NAN)
         };
+        let cross_track_error_m = if ok && self.chi_rad.is_finite() {
+            let (s, c) = libm::sincosf(self.chi_rad);
+            -s * (x.position_ne_m[0] - self.target[0]) + c * (x.position_ne_m[1] - self.target[1])
+        } else {
+            f32::NAN
+        };
         PlannerOutput {
             phase: self.phase,
             heading_cmd_rad,
@@ -448,12 +452,38 @@ impl LandingPlanner {
             distance_to_go_m: if ok { dist(x.position_ne_m, self.aim) } else { f32::NAN },
             approach_heading_rad: self.chi_rad,
             along_track_error_m: e,
+            cross_track_error_m,
             retargeted: self.reason != RetargetReason::None,
             retarget_reason: self.reason,
+            target_ne_m: self.target,
             aim_point_ne_m: self.aim,
             pattern_center_ne_m: self.center,
             pattern_radius_m: self.radius_m,
             work_this_tick: work,
+            plans_done: self.plans_done,
+        }
+    }
+}
+
+impl PlannerOutput {
+    /// The bus message of this output.
+    #[must_use]
+    pub fn telemetry(&self, header: Header) -> LandingTelemetry {
+        LandingTelemetry {
+            header,
+            phase: self.phase,
+            retargeted: self.retargeted,
+            retarget_reason: self.retarget_reason,
+            target_ne_m: self.target_ne_m,
+            aim_point_ne_m: self.aim_point_ne_m,
+            predicted_touchdown_ne_m: self.predicted_touchdown_ne_m,
+            time_to_go_s: self.time_to_go_s,
+            distance_to_go_m: self.distance_to_go_m,
+            approach_heading_rad: self.approach_heading_rad,
+            along_track_error_m: self.along_track_error_m,
+            cross_track_error_m: self.cross_track_error_m,
+            pattern_center_ne_m: self.pattern_center_ne_m,
+            pattern_radius_m: self.pattern_radius_m,
             plans_done: self.plans_done,
         }
     }
