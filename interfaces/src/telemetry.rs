@@ -184,6 +184,14 @@ pub struct LandingTelemetry {
     pub pattern_center_ne_m: [f32; 2],
     /// \[m\] radius of the pattern. Invalid: NaN (no plan yet).
     pub pattern_radius_m: f32,
+    /// \[m/s\] horizontal airspeed of straight flight here, as the planner believes it
+    /// (measured, low-passed in straight flight). Invalid: NaN.
+    pub trim_airspeed_horizontal_mps: f32,
+    /// \[m/s\] sink rate of straight flight here, positive down. Invalid: NaN.
+    pub trim_sink_rate_mps: f32,
+    /// \[m/s\] [North, East] wind the last plan expects at the ground (the approach
+    /// heading is into it). Invalid: NaN.
+    pub ground_wind_ne_mps: [f32; 2],
     /// Plans completed so far.
     pub plans_done: u32,
 }

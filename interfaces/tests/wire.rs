@@ -244,6 +244,9 @@ fn samples() -> Vec<BusMessage> {
             cross_track_error_m: -12.5,
             pattern_center_ne_m: [23_100.0, -8_600.0],
             pattern_radius_m: 366.0,
+            trim_airspeed_horizontal_mps: 6.4,
+            trim_sink_rate_mps: 3.8,
+            ground_wind_ne_mps: [0.3, 1.2],
             plans_done: 4_100,
         }),
     ]
@@ -371,6 +374,9 @@ fn worst_cases() -> Vec<BusMessage> {
             cross_track_error_m: f,
             pattern_center_ne_m: [f; 2],
             pattern_radius_m: f,
+            trim_airspeed_horizontal_mps: f,
+            trim_sink_rate_mps: f,
+            ground_wind_ne_mps: [f; 2],
             plans_done: u32::MAX,
         }),
     ]
@@ -535,7 +541,7 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::PayloadTorque, 1 + 15 + 12 + 2),
         (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1 + 4 + 5),
         (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 4 * 5 + 8),
-        (Topic::Landing, 1 + 15 + 3 + 24 + 20 + 8 + 4 + 5),
+        (Topic::Landing, 1 + 15 + 3 + 24 + 20 + 8 + 4 + 16 + 5),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {

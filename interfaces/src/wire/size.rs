@@ -41,7 +41,8 @@ const WHEELS: usize = HEADER + 3 * F32 + BOOL;
 const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
 const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL + F32 + VARINT_U32;
 const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + 4 * VARINT_U32 + 2 * F32;
-const LANDING: usize = HEADER + TAG + BOOL + TAG + 3 * 2 * F32 + 5 * F32 + 2 * F32 + F32 + VARINT_U32;
+const LANDING: usize =
+    HEADER + TAG + BOOL + TAG + 3 * 2 * F32 + 5 * F32 + 2 * F32 + F32 + 2 * F32 + 2 * F32 + VARINT_U32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -315,6 +316,9 @@ fn wire_size_tripwire(msg: &BusMessage) {
             cross_track_error_m,
             pattern_center_ne_m,
             pattern_radius_m,
+            trim_airspeed_horizontal_mps,
+            trim_sink_rate_mps,
+            ground_wind_ne_mps,
             plans_done,
         }) => {
             header(h);
@@ -329,6 +333,7 @@ fn wire_size_tripwire(msg: &BusMessage) {
                 cross_track_error_m,
             );
             let _: (&[f32; 2], &f32, &u32) = (pattern_center_ne_m, pattern_radius_m, plans_done);
+            let _: (&f32, &f32, &[f32; 2]) = (trim_airspeed_horizontal_mps, trim_sink_rate_mps, ground_wind_ne_mps);
         }
     }
 }

@@ -44,9 +44,11 @@ pub struct LandingParams {
     pub target_latitude_deg: f64,
     /// \[deg\] target longitude, with `target_latitude_deg`. Default NaN, range [−360, 360].
     pub target_longitude_deg: f64,
-    /// \[deg/s\] turn rate at full deflection (δ_max) at `turn_rate_ref_altitude_m`, in the
-    /// on-board model atmosphere. Default 1.5 (measured below 5 km, issue 20; thesis
-    /// Fig. 10.30 "< 5 deg/s", conclusions "about 2 deg/s at zero altitude"), range (0, 90].
+    /// \[deg/s\] turn rate the heading loop reaches at full deflection (δ_max) at
+    /// `turn_rate_ref_altitude_m`, in the on-board model atmosphere. Default 1.3: the rate
+    /// of the 120° turn onto final at 1.7 km in `landing_site` (NDI through the motors and
+    /// the command low-pass; issue 20 quotes ≈ 1.5 below 5 km, the thesis Fig. 10.30
+    /// "< 5 deg/s" and "about 2 deg/s at zero altitude" in its conclusions), range (0, 90].
     pub turn_rate_ref_dps: f32,
     /// \[m\] altitude of `turn_rate_ref_dps`. Default 0 (taken at the surface: the rate
     /// measured below 5 km is the band's largest, so the planner's radius is ≤ 14 % small,
@@ -64,13 +66,19 @@ pub struct LandingParams {
     /// \[m\] along-track reach surplus kept when leaving the pattern (burnt on final by
     /// weaving). Default 40, range [0, 1e4].
     pub final_margin_m: f32,
+    /// \[1\] reach surplus kept when leaving the pattern, as a fraction of the air distance
+    /// of the glide from there (added to `final_margin_m`): the glide prediction's error
+    /// grows with the distance, and a surplus can be burnt on final where a deficit cannot
+    /// be made up. Default 0.1, range [0, 1].
+    pub final_margin_fraction: f32,
     /// \[deg\] largest ground-track offset from the approach line on final (weave and
-    /// intercept). Default 15, range [0, 60].
+    /// intercept). Default 60, range [0, 60].
     pub final_max_offset_deg: f32,
     /// \[m\] look-ahead L of the final's intercept angle −atan(y / L). Default 300, range
     /// (0, 1e6].
     pub final_lookahead_m: f32,
-    /// \[m\] cross-track half-width of the weave on final. Default 30, range (0, 1e4].
+    /// \[m\] largest cross-track half-width of the weave on final (it narrows to a tenth of
+    /// the distance to go, at least 20 m). Default 150, range (0, 1e4].
     pub final_weave_half_width_m: f32,
     /// \[s\] replanning period. Default 1, range [0.1, 60].
     pub replan_period_s: f32,
@@ -83,15 +91,16 @@ impl Default for LandingParams {
             target_east_m: 0.0,
             target_latitude_deg: f64::NAN,
             target_longitude_deg: f64::NAN,
-            turn_rate_ref_dps: 1.5,
+            turn_rate_ref_dps: 1.3,
             turn_rate_ref_altitude_m: 0.0,
             wind_residual_band_m: 2000.0,
             final_length_m: 2000.0,
             pattern_radius_factor: 1.5,
             final_margin_m: 40.0,
-            final_max_offset_deg: 15.0,
+            final_margin_fraction: 0.1,
+            final_max_offset_deg: 60.0,
             final_lookahead_m: 300.0,
-            final_weave_half_width_m: 30.0,
+            final_weave_half_width_m: 150.0,
             replan_period_s: 1.0,
         }
     }
@@ -141,6 +150,13 @@ impl LandingParams {
             v,
             (0.0..=1e4).contains(&v),
             "[0, 1e4]",
+        )?;
+        let v = self.final_margin_fraction;
+        check(
+            "fsw.guidance.landing.final_margin_fraction",
+            v,
+            (0.0..=1.0).contains(&v),
+            "[0, 1]",
         )?;
         let v = self.final_max_offset_deg;
         check(

@@ -47,6 +47,15 @@ use crate::guidance::landing::{
 use crate::math::wrap_pi;
 use crate::model::VehicleParams;
 
+/// \[s\] lag from a heading command to the turn at the full rate (heading loop, command
+/// low-pass, motors): measured ≈ 5 s in `landing_site` (the 0.1 Hz command cut-off alone
+/// is 1.6 s).
+const TURN_LAG_S: f32 = 5.0;
+/// \[1\] gain of the weave's burn on final over 1 − cos θ = e/A: the weave turns through
+/// the line at the turn rate (≈ 90 s for ±60° low down) and burns about half as much there.
+const WEAVE_BURN_GAIN: f32 = 2.0;
+/// \[m\] narrowest half-width of the weave on final (near the target).
+const WEAVE_MIN_HALF_WIDTH_M: f32 = 20.0;
 /// Prediction steps per tick.
 pub const STEPS_PER_TICK: usize = 16;
 /// Largest evaluations (prediction steps, footprint headings, wind evaluations) per tick.
@@ -119,6 +128,12 @@ pub struct PlannerOutput {
     pub pattern_center_ne_m: [f32; 2],
     /// \[m\] pattern radius R_p.
     pub pattern_radius_m: f32,
+    /// \[m/s\] straight-flight V_h here ([`GlideTrim`]).
+    pub trim_airspeed_horizontal_mps: f32,
+    /// \[m/s\] straight-flight V_z here.
+    pub trim_sink_rate_mps: f32,
+    /// \[m/s\] [North, East] wind of the last plan at the ground.
+    pub ground_wind_ne_mps: [f32; 2],
     /// Evaluations this tick (≤ [`MAX_WORK_PER_TICK`]).
     pub work_this_tick: u32,
     /// Plans completed so far.
@@ -249,17 +264,24 @@ impl LandingPlanner {
         j.air_m + q[0] * c + q[1] * s
     }
 
-    /// \[m\] along-û reach lost by turning from `psi` onto `chi` at radius R, R·(|Δ| − sin|Δ|),
-    /// plus the intercept back to the line from the offset after the turn, y' = y −
-    /// sgn(Δ)·R·(1 − cos Δ), flown at the largest offset θ_m: |y'|·(1 − cos θ_m)/sin θ_m.
-    fn turn_loss(&self, pos: [f32; 2], psi: f32, chi: f32) -> f32 {
-        let r = self.plan.job.glide.turn_radius_m;
-        let d = wrap_pi(chi - psi);
-        let (s, c) = libm::sincosf(chi);
-        let y = -s * (pos[0] - self.target[0]) + c * (pos[1] - self.target[1]);
-        let y_after = y - libm::copysignf(r * (1.0 - libm::cosf(d)), d);
-        let (sm, cm) = libm::sincosf(self.p.final_max_offset_deg.to_radians().max(1e-3));
-        r * (d.abs() - libm::sinf(d.abs())) + y_after.abs() * (1.0 - cm) / sm
+    /// \[m\] reach surplus of the direct path from the plan's state: a turn at the radius R
+    /// from the heading ψ onto the bearing to the target, then straight. The drift D of the
+    /// glide does not depend on the path (it is ∫w dt over the altitude profile), so the
+    /// air path must end at T − D: e = A − R·|Δψ| − |T − D − Q|, Q the end of the turn (the
+    /// bearing refined once from Q).
+    fn direct_overshoot(&self) -> f32 {
+        let j = &self.plan.job;
+        let r = j.glide.turn_radius_m;
+        let aim = [self.target[0] - j.drift_ne_m[0], self.target[1] - j.drift_ne_m[1]];
+        // The turn starts after the heading loop's lag, flown on the current heading.
+        let lag_m = TURN_LAG_S * j.glide.at(j.altitude_m).airspeed_horizontal_mps;
+        let (s, c) = libm::sincosf(j.heading_rad);
+        let start = [j.from_ne_m[0] + lag_m * c, j.from_ne_m[1] + lag_m * s];
+        let mut d = wrap_pi(bearing(start, aim) - j.heading_rad);
+        let mut q = turn_end(start, j.heading_rad, d, r);
+        d = wrap_pi(bearing(q, aim) - j.heading_rad);
+        q = turn_end(start, j.heading_rad, d, r);
+        j.air_m - lag_m - r * d.abs() - dist(q, aim)
     }
 
     /// Finish the job: footprint, approach geometry, phase decisions.
@@ -295,17 +317,17 @@ impl LandingPlanner {
             }
             self.reason = RetargetReason::None;
             self.aim = self.center;
-            let psi = x.heading_rad;
             let margin = self.p.final_margin_m;
             if self.phase == LandingPhase::EnergyManagement {
-                if self.overshoot(self.chi_rad) - self.turn_loss(x.position_ne_m, psi, self.chi_rad) <= margin {
+                let surplus = margin + self.p.final_margin_fraction * j.air_m;
+                if self.direct_overshoot() <= surplus {
                     self.enter_final(self.chi_rad);
                 }
             } else {
                 let pos = x.position_ne_m;
                 let b = bearing(pos, self.target);
                 let detour = dist(pos, self.center) + dist(self.center, self.target) - dist(pos, self.target);
-                if self.overshoot(b) - self.turn_loss(pos, psi, b) <= margin + detour.max(0.0) {
+                if self.direct_overshoot() <= margin + detour.max(0.0) {
                     self.enter_final(b);
                 }
             }
@@ -377,15 +399,24 @@ impl LandingPlanner {
                 let (s, c) = libm::sincosf(self.chi_rad);
                 let rel = [pos[0] - self.target[0], pos[1] - self.target[1]];
                 let y = -s * rel[0] + c * rel[1];
+                // Distance to go along the line (positive short of T).
+                let d = -(c * rel[0] + s * rel[1]);
                 let max = self.p.final_max_offset_deg.to_radians();
                 let a = self.plan.job.air_m.max(1.0);
                 let e = self.overshoot(self.chi_rad);
-                let theta = libm::acosf((1.0 - e / a).clamp(libm::cosf(max), 1.0));
-                if self.weave_side * y > self.p.final_weave_half_width_m {
+                // θ burns e over the remaining air distance A flown at the offset, 1 − cos θ
+                // = e/A; the weave spends part of its time turning through the line, where it
+                // burns less, hence the gain.
+                let theta = libm::acosf((1.0 - WEAVE_BURN_GAIN * e.max(0.0) / a).clamp(libm::cosf(max), 1.0));
+                // The weave narrows towards T (a tenth of the distance to go), so that it
+                // ends on the line.
+                let half_width = (0.1 * d).clamp(WEAVE_MIN_HALF_WIDTH_M, self.p.final_weave_half_width_m);
+                if self.weave_side * y > half_width {
                     self.weave_side = -self.weave_side;
                 }
-                let off = self.weave_side * theta - libm::atanf(y / self.p.final_lookahead_m);
-                self.chi_rad + off.clamp(-max, max)
+                // Towards T (the look-ahead at least L), weaving by θ about it.
+                let base = -libm::atanf(y / d.max(self.p.final_lookahead_m));
+                self.chi_rad + (base + self.weave_side * theta).clamp(-max, max)
             }
         }
     }
@@ -395,6 +426,7 @@ impl LandingPlanner {
         let ok = x.position_ne_m.iter().all(|v| v.is_finite()) && x.altitude_m.is_finite() && x.heading_rad.is_finite();
         let mut work = 0;
         let mut heading_cmd_rad = f32::NAN;
+        let mut trim = (f32::NAN, f32::NAN);
         if ok {
             let (v_h, v_z) = self.trim.step(&TrimInput {
                 altitude_m: x.altitude_m,
@@ -403,6 +435,7 @@ impl LandingPlanner {
                 yaw_rate_radps: x.yaw_rate_radps,
                 dt_s: x.dt_s,
             });
+            trim = (v_h, v_z);
             let glide = self.glide.step(&GlideInput {
                 altitude_m: x.altitude_m,
                 airspeed_horizontal_mps: v_h,
@@ -459,6 +492,13 @@ impl LandingPlanner {
             aim_point_ne_m: self.aim,
             pattern_center_ne_m: self.center,
             pattern_radius_m: self.radius_m,
+            trim_airspeed_horizontal_mps: trim.0,
+            trim_sink_rate_mps: trim.1,
+            ground_wind_ne_mps: if self.plan.valid {
+                self.plan.job.wind.at(0.0)
+            } else {
+                [f32::NAN; 2]
+            },
             work_this_tick: work,
             plans_done: self.plans_done,
         }
@@ -484,9 +524,22 @@ impl PlannerOutput {
             cross_track_error_m: self.cross_track_error_m,
             pattern_center_ne_m: self.pattern_center_ne_m,
             pattern_radius_m: self.pattern_radius_m,
+            trim_airspeed_horizontal_mps: self.trim_airspeed_horizontal_mps,
+            trim_sink_rate_mps: self.trim_sink_rate_mps,
+            ground_wind_ne_mps: self.ground_wind_ne_mps,
             plans_done: self.plans_done,
         }
     }
+}
+
+/// \[m\] [North, East] end of a turn by `delta_rad` (right positive) at radius `r_m` from
+/// `from_ne_m` on heading `heading_rad`.
+fn turn_end(from_ne_m: [f32; 2], heading_rad: f32, delta_rad: f32, r_m: f32) -> [f32; 2] {
+    let (s, c) = libm::sincosf(heading_rad);
+    let (sd, cd) = libm::sincosf(delta_rad.abs());
+    let fwd = r_m * sd;
+    let right = libm::copysignf(r_m * (1.0 - cd), delta_rad);
+    [from_ne_m[0] + fwd * c - right * s, from_ne_m[1] + fwd * s + right * c]
 }
 
 /// \[rad\] bearing from `a` to `b`, from North.
