@@ -29,7 +29,9 @@ fn every_builtin_round_trips_through_its_value_tree() {
             dispersion: Vec::new(),
             ..loaded.scenario.clone()
         };
-        assert_eq!(back, nominal, "{name}");
+        // Compared as printed: a NaN key (`fsw.guidance.landing.target_latitude_deg`,
+        // not given) is not equal to itself, and prints the same.
+        assert_eq!(format!("{back:?}"), format!("{nominal:?}"), "{name}");
     }
 }
 
