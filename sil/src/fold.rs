@@ -15,7 +15,7 @@ use plant::{PlantParams, Truth};
 use serde::{Deserialize, Serialize};
 
 use crate::series::{Channel, Series, SeriesRow, SERIES_RATE_HZ};
-use crate::summary::{Accumulator, EstimationStats, Summary};
+use crate::summary::{Accumulator, EstimationStats, LandingFold, Summary};
 
 /// The touchdown, as the plant found it (instant of h = 0, interpolated).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -65,6 +65,7 @@ pub struct FlightFold {
     actuators: plant::actuators::ActuatorParams,
     acc: Accumulator,
     est: EstimationStats,
+    landing: LandingFold,
     series: Series,
     frames_to_fsw: u64,
     frames_from_fsw: u64,
@@ -84,6 +85,7 @@ impl FlightFold {
             actuators: params.actuators.clone(),
             acc: Accumulator::default(),
             est: EstimationStats::default(),
+            landing: LandingFold::default(),
             series: Series::default(),
             frames_to_fsw: 0,
             frames_from_fsw: 0,
@@ -130,6 +132,7 @@ impl FlightFold {
             }
             BusMessage::Nav(n) => self.nav = Some(*n),
             BusMessage::Atmosphere(a) => self.atmosphere = Some(*a),
+            BusMessage::Landing(l) => self.landing.landing(l),
             _ => {}
         }
     }
@@ -137,6 +140,7 @@ impl FlightFold {
     /// Take one truth sample (after the bus messages of its tick).
     pub fn truth(&mut self, truth: &Truth) {
         self.acc.add(truth);
+        self.landing.truth(truth);
         let time_us = (truth.time_s * 1e6).round() as u64;
         let same_tick = |h: &interfaces::Header| h.time_us == time_us;
         let Some(t) = self.telemetry.filter(|t| same_tick(&t.header)) else {
@@ -237,6 +241,10 @@ impl FlightFold {
             frames_to_fsw: self.frames_to_fsw,
             frames_from_fsw: self.frames_from_fsw,
             fsw_messages_rejected: self.fsw_rejected,
+            landing: self.landing.finish(
+                td.map(|t| [t.position_ned_m[0], t.position_ned_m[1]]),
+                [fin.velocity_ned_mps[0], fin.velocity_ned_mps[1]],
+            ),
             sim_time_s,
             wall_time_s: 0.0,
         };

@@ -6,6 +6,7 @@ mod accumulator;
 mod estimation;
 #[cfg(test)]
 mod estimation_tests;
+mod landing;
 
 pub use accumulator::{
     Accumulator, HEADING_CMD_BAND_DEG, SETTLE_TIME_S, VOLTAGE_LIMIT_FRACTION, VOLTAGE_WINDOW_S, YAW_SETTLE_S,
@@ -14,6 +15,7 @@ pub use estimation::{
     logistic_wind_mps, nees6, EstimationSample, EstimationStats, ATTITUDE_SETTLE_S, DENSITY_EARLY_WINDOW_S,
     DENSITY_FINAL_WINDOW_S, NEES_6_BOUNDS_95, PREDICTION_ERROR_FLOOR_MPS,
 };
+pub use landing::{reason_name, LandingFold, LandingSummary, PREDICTION_CHECK_ALTITUDE_M};
 
 /// Summary of one run. Times in s, distances in m, velocities in m/s, angles in deg.
 /// Fields that do not apply (no touchdown within the time limit) are `null`.
@@ -135,6 +137,10 @@ pub struct Summary {
     pub frames_from_fsw: u64,
     /// Messages the fsw rejected (from its telemetry).
     pub fsw_messages_rejected: u32,
+    /// The landing figures (guidance mode `landing_site`; every key null otherwise),
+    /// flattened into the summary's keys.
+    #[serde(flatten)]
+    pub landing: LandingSummary,
     /// \[s\] simulated time at the end of the run.
     pub sim_time_s: f64,
     /// \[s\] wall-clock time of the run (not stored in the log: logs are bit-identical).
