@@ -91,6 +91,89 @@ pub struct Aggregate {
     pub summary: BTreeMap<String, Stats>,
     /// Every dispersed key (the values flown), over all runs.
     pub dispersed: BTreeMap<String, Stats>,
+    /// The landing accuracy (`landing_site` runs), flattened into the top level.
+    #[serde(flatten)]
+    pub landing: LandingAggregate,
+}
+
+/// \[m\] the radius of [`LandingAggregate::runs_within_1km`].
+pub const WITHIN_RADIUS_M: f64 = 1000.0;
+
+/// The landing accuracy of a campaign, over the runs whose summary has a finite
+/// `miss_distance_m` (runs of guidance mode `landing_site` that touched down); every key
+/// null when no run has one. Percentiles interpolate linearly between the sorted values
+/// (the value at rank (n − 1)·p, counted from 0: numpy's default), so CEP50 is the median.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct LandingAggregate {
+    /// Runs with a miss distance.
+    pub runs_with_miss: Option<u64>,
+    /// \[m\] circular error probable: the median miss distance.
+    pub miss_cep50_m: Option<f64>,
+    /// \[m\] the 90th percentile of the miss distance.
+    pub miss_cep90_m: Option<f64>,
+    /// \[m\] the 95th percentile of the miss distance.
+    pub miss_p95_m: Option<f64>,
+    /// \[m\] the largest miss distance.
+    pub miss_max_m: Option<f64>,
+    /// Runs that touched down within [`WITHIN_RADIUS_M`] = 1 km of the target.
+    pub runs_within_1km: Option<u64>,
+    /// Runs whose last landing message was retargeted (`retargeted` true).
+    pub runs_retargeted: Option<u64>,
+}
+
+/// The `p`-quantile (0 ≤ p ≤ 1) of ascending `sorted` values, linear between ranks;
+/// `None` for no value.
+#[must_use]
+pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    let last = sorted.len().checked_sub(1)?;
+    let rank = p.clamp(0.0, 1.0) * last as f64;
+    let lo = rank.floor() as usize;
+    let hi = (lo + 1).min(last);
+    let (a, b) = (sorted[lo], sorted[hi]);
+    Some(a + (b - a) * (rank - lo as f64))
+}
+
+impl LandingAggregate {
+    /// From (miss distance \[m\], retargeted) of each run that has a miss distance, in
+    /// run-index order (non-finite distances are left out).
+    #[must_use]
+    pub fn from_misses(misses: &[(f64, bool)]) -> Self {
+        let ok: Vec<(f64, bool)> = misses.iter().copied().filter(|m| m.0.is_finite()).collect();
+        if ok.is_empty() {
+            return Self::default();
+        }
+        let mut d: Vec<f64> = ok.iter().map(|m| m.0).collect();
+        d.sort_by(f64::total_cmp);
+        let count = |f: &dyn Fn(&(f64, bool)) -> bool| Some(ok.iter().filter(|m| f(m)).count() as u64);
+        Self {
+            runs_with_miss: Some(ok.len() as u64),
+            miss_cep50_m: percentile(&d, 0.5),
+            miss_cep90_m: percentile(&d, 0.9),
+            miss_p95_m: percentile(&d, 0.95),
+            miss_max_m: d.last().copied(),
+            runs_within_1km: count(&|m| m.0 <= WITHIN_RADIUS_M),
+            runs_retargeted: count(&|m| m.1),
+        }
+    }
+
+    /// From the run records (index order): the summaries' `miss_distance_m` and
+    /// `retargeted`.
+    #[must_use]
+    pub fn from_records(records: &[RunRecord]) -> Self {
+        let misses: Vec<(f64, bool)> = records
+            .iter()
+            .filter_map(|r| {
+                let s = r.summary.as_ref()?;
+                let d = s.get("miss_distance_m")?.as_f64()?;
+                let retargeted = s
+                    .get("retargeted")
+                    .and_then(serde_json::Value::as_bool)
+                    .unwrap_or(false);
+                Some((d, retargeted))
+            })
+            .collect();
+        Self::from_misses(&misses)
+    }
 }
 
 /// Compute `aggregate.json` and `curves.csv` of the campaign in `dir` from its run files
@@ -152,6 +235,7 @@ fn aggregate(dir: &Path, campaign: &Campaign, records: &[RunRecord]) -> Result<(
         failed_runs,
         summary: summary.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
         dispersed: dispersed.iter().map(|(k, v)| (k.clone(), stats(v))).collect(),
+        landing: LandingAggregate::from_records(records),
     };
     let aggregate = serde_json::to_string_pretty(&agg)? + "\n";
 

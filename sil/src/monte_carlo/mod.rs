@@ -29,7 +29,7 @@ mod runner;
 #[cfg(test)]
 mod tests;
 
-pub use aggregate::{stats, write_aggregate, Aggregate, Stats};
+pub use aggregate::{percentile, stats, write_aggregate, Aggregate, LandingAggregate, Stats, WITHIN_RADIUS_M};
 pub use curves::{fmt_f64, series_csv};
 pub use directory::{read_campaign, read_records};
 pub use error::MonteCarloError;

@@ -56,6 +56,65 @@ fn stats_skip_missing_and_name_the_extreme_runs() {
 }
 
 #[test]
+fn percentiles_interpolate_between_ranks() {
+    assert_eq!(percentile(&[], 0.5), None);
+    assert_eq!(percentile(&[7.0], 0.9), Some(7.0));
+    assert_eq!(percentile(&[1.0, 3.0], 0.5), Some(2.0));
+    let d = [10.0, 20.0, 30.0, 40.0, 50.0];
+    assert_eq!(percentile(&d, 0.5), Some(30.0));
+    // Rank 0.9 · 4 = 3.6: 40 + 0.6 · 10.
+    assert!((percentile(&d, 0.9).unwrap() - 46.0).abs() < 1e-12);
+    assert_eq!(percentile(&d, 1.0), Some(50.0));
+    assert_eq!(percentile(&d, 0.0), Some(10.0));
+}
+
+#[test]
+fn landing_aggregate_counts_the_runs_with_a_miss() {
+    let record = |index: u64, summary: Option<serde_json::Value>| RunRecord {
+        index,
+        seed: index,
+        dispersed: Vec::new(),
+        error: summary.is_none().then(|| "failed".to_owned()),
+        summary,
+    };
+    let miss = |d: f64, retargeted: bool| serde_json::json!({"miss_distance_m": d, "retargeted": retargeted});
+    // Ten misses 100, 200, … 1000 m plus a 2500 m one, three retargeted; a failed run, a
+    // run without touchdown (null miss) and a run of another mode are not counted.
+    let mut records: Vec<RunRecord> = (1..=10)
+        .map(|k| record(k, Some(miss(100.0 * k as f64, k % 4 == 0))))
+        .collect();
+    records.push(record(11, Some(miss(2500.0, true))));
+    records.push(record(12, None));
+    records.push(record(
+        13,
+        Some(serde_json::json!({"miss_distance_m": null, "retargeted": true})),
+    ));
+    records.push(record(14, Some(serde_json::json!({"range_m": 3.0}))));
+    let a = LandingAggregate::from_records(&records);
+    assert_eq!(a.runs_with_miss, Some(11));
+    // Sorted: 100 … 1000, 2500; median (rank 5) 600 m.
+    assert_eq!(a.miss_cep50_m, Some(600.0));
+    // Rank 9: 1000 m; rank 9.5: 1000 + 0.5 · 1500.
+    assert_eq!(a.miss_cep90_m, Some(1000.0));
+    assert_eq!(a.miss_p95_m, Some(1750.0));
+    assert_eq!(a.miss_max_m, Some(2500.0));
+    assert_eq!(a.runs_within_1km, Some(10));
+    assert_eq!(a.runs_retargeted, Some(3));
+    let json = serde_json::to_value(&a).unwrap();
+    assert_eq!(json["miss_cep50_m"], 600.0);
+
+    // No run with a miss: every key null.
+    let none = LandingAggregate::from_records(&records[11..]);
+    assert_eq!(none, LandingAggregate::default());
+    assert!(serde_json::to_value(&none)
+        .unwrap()
+        .as_object()
+        .unwrap()
+        .values()
+        .all(serde_json::Value::is_null));
+}
+
+#[test]
 fn floats_format_shortest_and_read_back() {
     for x in [0.1, 1.0, -3.5e-9, 6843.123456789, 1e300, f64::MIN_POSITIVE] {
         assert_eq!(fmt_f64(x).parse::<f64>().unwrap(), x);
