@@ -115,6 +115,11 @@ fn blast_of_wind_figures_and_end_of_flight() {
     assert!(reason.contains("heading"), "{reason}");
     assert!(report.figure("heading").is_none());
     assert!(!out.join("heading.png").exists());
+    // Not guidance mode landing_site: no landing figure.
+    let reason = report
+        .skip_reason("landing_ground_track")
+        .expect("landing_ground_track should be skipped");
+    assert!(reason.contains("landing_site"), "{reason}");
 
     // No touchdown within 400 s: the track ends at the end record's final truth.
     let data = load_flight(&log).unwrap();
@@ -305,6 +310,11 @@ fn campaign_wind_error_curves() {
         .figure("wind_error")
         .unwrap_or_else(|| panic!("wind_error skipped: {:?}", plots.skip_reason("wind_error")));
     assert!(wind.caption.contains("predicted"), "{}", wind.caption);
+    // Ballistic runs have no miss distance: no touchdown scatter.
+    let reason = plots
+        .skip_reason("touchdown_scatter")
+        .expect("touchdown_scatter should be skipped");
+    assert!(reason.contains("miss_distance_m"), "{reason}");
     // Every other channel is either drawn or skipped with a reason.
     for c in sil::series::CHANNELS {
         if c.starts_with("wind_error") {

@@ -5,8 +5,9 @@ use std::path::Path;
 
 use super::backend::ensure_font;
 use super::draw::draw_all;
-use super::figure::{figure, skip, Band, Line, Panel, Planned, BLUE, GREY, ORANGE};
+use super::figure::{figure, skip, Band, Line, Panel, Planned, BLUE, DARK, GREY, ORANGE, PURPLE};
 use super::{PlotError, PlotReport};
+use crate::monte_carlo::{read_campaign, read_records, LandingAggregate};
 use crate::outputs::Inputs;
 use crate::series::CHANNELS;
 
@@ -128,8 +129,9 @@ fn runs_note(curves: &Curves) -> String {
 /// Draw the Monte Carlo curves of the campaign directory `dir` (its `curves.csv`, and
 /// the scenario name from `aggregate.json` when readable) into `out_dir`: `wind_error`
 /// (mean/min/max of the wind-estimation error with the mean predicted error, thesis
-/// Fig. 13.4/13.8) and one mean/min/max figure per other channel of
-/// [`CHANNELS`] that has data.
+/// Fig. 13.4/13.8), `touchdown_scatter` (the runs' touchdowns about the target with the
+/// CEP50 and CEP90 circles, from the run records, when the runs have miss distances) and
+/// one mean/min/max figure per other channel of [`CHANNELS`] that has data.
 pub fn plot_campaign(dir: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
     let font = ensure_font()?;
     if !dir.is_dir() {
@@ -166,7 +168,11 @@ pub fn plot_campaign(dir: &Path, out_dir: &Path) -> Result<PlotReport, PlotError
                 .map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
         });
 
-    let mut planned = vec![campaign_wind_error(&curves, &scenario)];
+    inputs.add("the campaign's", &dir.join("campaign.json"));
+    let mut planned = vec![
+        campaign_wind_error(&curves, &scenario),
+        touchdown_scatter(dir, &scenario),
+    ];
     for name in CHANNELS {
         if name == "wind_error_mps" || name == "wind_error_predicted_mps" {
             continue;
@@ -270,6 +276,59 @@ fn campaign_channel(curves: &Curves, scenario: &str, name: &'static str) -> Plan
         format!(
             "{title} over the runs of the campaign per 1 s step: mean, and min/max (grey band){reference}; {}. Channel {name} of curves.csv.",
             runs_note(curves)
+        ),
+        vec![panel],
+    )
+}
+
+/// Name of the campaign's touchdown figure.
+pub const TOUCHDOWN_SCATTER_FIGURE: &str = "touchdown_scatter";
+
+/// The touchdowns of the runs about the target (`miss_north_m`, `miss_east_m` of the run
+/// records) with the CEP50 and CEP90 circles of `aggregate.json` (the same computation,
+/// [`LandingAggregate::from_records`]).
+fn touchdown_scatter(dir: &Path, scenario: &str) -> Planned {
+    const TITLE: &str = "Touchdown dispersion about the target";
+    let records = match read_campaign(dir).and_then(|c| read_records(dir, &c)) {
+        Ok(r) => r,
+        Err(e) => {
+            return skip(
+                TOUCHDOWN_SCATTER_FIGURE,
+                TITLE,
+                format!("the run records cannot be read: {e}"),
+            )
+        }
+    };
+    let miss: Vec<(f64, f64)> = records
+        .iter()
+        .filter_map(|r| {
+            let s = r.summary.as_ref()?;
+            Some((s.get("miss_north_m")?.as_f64()?, s.get("miss_east_m")?.as_f64()?))
+        })
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    let agg = LandingAggregate::from_records(&records);
+    let (Some(cep50), Some(cep90), Some(n)) = (agg.miss_cep50_m, agg.miss_cep90_m, agg.runs_with_miss) else {
+        return skip(
+            TOUCHDOWN_SCATTER_FIGURE,
+            TITLE,
+            "no run has a miss distance (miss_distance_m is null: not guidance mode landing_site, or no touchdown)",
+        );
+    };
+    let panel = Panel::new(TITLE, "miss North [m]", "miss East [m]")
+        .line(Line::circle(&format!("CEP50 {cep50:.1} m"), BLUE, (0.0, 0.0), cep50))
+        .line(Line::circle(&format!("CEP90 {cep90:.1} m"), ORANGE, (0.0, 0.0), cep90))
+        .scatter(&format!("touchdown of a run ({n})"), PURPLE, miss.iter().copied())
+        .marker("target", "target".to_owned(), DARK, (0.0, 0.0));
+    figure(
+        TOUCHDOWN_SCATTER_FIGURE,
+        &format!("Touchdowns — {scenario} (Monte Carlo)"),
+        format!(
+            "Touchdown of each run relative to its target (miss North along x, miss East along y, from the run records), {n} of {} runs with a miss distance; circles: CEP50 (median miss) and CEP90 (90th percentile) as in aggregate.json (the axes are not to the same scale); largest miss {:.1} m, {} runs within 1 km, {} retargeted.",
+            records.len(),
+            agg.miss_max_m.unwrap_or(f64::NAN),
+            agg.runs_within_1km.unwrap_or(0),
+            agg.runs_retargeted.unwrap_or(0),
         ),
         vec![panel],
     )

@@ -110,6 +110,18 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             }
         }
     }
+    for sc in &panel.scatters {
+        let c = sc.color;
+        let drawn = chart.draw_series(sc.points.iter().map(|&p| {
+            EmptyElement::at(p) + Circle::new((0, 0), 4, c.filled()) + Circle::new((0, 0), 4, stroke(BLACK, 1))
+        }))?;
+        if !sc.label.is_empty() {
+            labelled = true;
+            drawn
+                .label(sc.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+        }
+    }
     for line in &panel.lines {
         let style = stroke(line.color, line.width);
         for (k, seg) in line.segments.iter().enumerate() {

@@ -27,6 +27,8 @@ pub(super) const PURPLE: RGBColor = RGBColor(126, 47, 142);
 pub(super) const GREEN: RGBColor = RGBColor(119, 172, 48);
 pub(super) const GREY: RGBColor = RGBColor(128, 128, 128);
 pub(super) const DARK: RGBColor = RGBColor(30, 30, 30);
+pub(super) const CYAN: RGBColor = RGBColor(77, 190, 238);
+pub(super) const RED: RGBColor = RGBColor(162, 20, 47);
 
 pub(super) type Pt = (f64, f64);
 
@@ -58,6 +60,28 @@ impl Line {
             .map(|s| stride(&s, MAX_POINTS_PER_LINE))
             .collect();
         Self::from_segments(label, color, segs)
+    }
+
+    /// A path in a plane given as its segments (each kept whole up to
+    /// [`MAX_POINTS_PER_LINE`] points, as [`Line::path`]).
+    pub(super) fn path_segments(label: &str, color: RGBColor, segments: Vec<Vec<Pt>>) -> Self {
+        let segs = segments
+            .into_iter()
+            .flat_map(|s| split_finite(s, None))
+            .map(|s| stride(&s, MAX_POINTS_PER_LINE))
+            .collect();
+        Self::from_segments(label, color, segs)
+    }
+
+    /// A circle of `radius` about `center`, as a closed path of 181 points.
+    pub(super) fn circle(label: &str, color: RGBColor, center: Pt, radius: f64) -> Self {
+        let pts = (0..=180)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 180.0;
+                (center.0 + radius * a.cos(), center.1 + radius * a.sin())
+            })
+            .collect();
+        Self::path(label, color, pts)
     }
 
     fn from_segments(label: &str, color: RGBColor, segments: Vec<Vec<Pt>>) -> Self {
@@ -153,6 +177,13 @@ pub(super) struct Marker {
     pub(super) at: Pt,
 }
 
+/// Points drawn as small dots, one legend entry for all.
+pub(super) struct Scatter {
+    pub(super) label: String,
+    pub(super) color: RGBColor,
+    pub(super) points: Vec<Pt>,
+}
+
 /// One chart of a figure.
 pub(super) struct Panel {
     pub(super) title: String,
@@ -161,6 +192,7 @@ pub(super) struct Panel {
     pub(super) bands: Vec<Band>,
     pub(super) lines: Vec<Line>,
     pub(super) markers: Vec<Marker>,
+    pub(super) scatters: Vec<Scatter>,
 }
 
 impl Panel {
@@ -172,6 +204,7 @@ impl Panel {
             bands: Vec::new(),
             lines: Vec::new(),
             markers: Vec::new(),
+            scatters: Vec::new(),
         }
     }
 
@@ -201,6 +234,22 @@ impl Panel {
         self
     }
 
+    /// Points as dots (the finite ones; none: nothing drawn).
+    pub(super) fn scatter(mut self, label: &str, color: RGBColor, points: impl IntoIterator<Item = Pt>) -> Self {
+        let points: Vec<Pt> = points
+            .into_iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        if !points.is_empty() {
+            self.scatters.push(Scatter {
+                label: label.to_owned(),
+                color,
+                points,
+            });
+        }
+        self
+    }
+
     /// Data ranges (x, y) over everything drawn, padded.
     pub(super) fn ranges(&self) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
         let mut x = Extent::default();
@@ -210,7 +259,8 @@ impl Panel {
             .iter()
             .flat_map(|l| l.segments.iter().flatten())
             .chain(self.bands.iter().flat_map(|b| b.polygons.iter().flatten()))
-            .chain(self.markers.iter().map(|m| &m.at));
+            .chain(self.markers.iter().map(|m| &m.at))
+            .chain(self.scatters.iter().flat_map(|s| s.points.iter()));
         for &(px, py) in pts {
             x.add(px);
             y.add(py);

@@ -1,5 +1,6 @@
 //! The figures of one recorded flight.
 
+mod landing;
 mod systems;
 mod track;
 
@@ -15,7 +16,8 @@ use crate::review::{load_flight, FlightData};
 use crate::scenario::{self, ScenarioOrigin};
 
 /// Draw the figures of the flight recorded in `log` into `out_dir` (created if missing),
-/// each as `NAME.png` and `NAME.svg`: `ground_track`, `trajectory_3d`,
+/// each as `NAME.png` and `NAME.svg`: `ground_track`, `landing_ground_track` (guidance
+/// mode `landing_site` only), `trajectory_3d`,
 /// `altitude_velocity`, `alpha_beta`, `heading`, `delta_a`, `line_tension`,
 /// `supply_power`, `camera_pointing`, `wind`, `density`. A figure whose data the flight
 /// does not have is listed in [`PlotReport::skipped`] instead.
@@ -34,6 +36,7 @@ pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
     let (track, end) = flight.ground_track();
     let planned = vec![
         track,
+        flight.landing_ground_track(),
         flight.trajectory_3d(),
         flight.altitude_velocity(),
         flight.alpha_beta(),
