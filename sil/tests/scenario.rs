@@ -58,7 +58,9 @@ fn ballistic_has_the_thesis_values() {
     // Defaults except the pass-through navigation of the thesis' perfect-sensor set-up.
     let mut fsw = FswSection::default();
     fsw.nav.mode = fsw::nav::NavMode::PassThrough;
-    assert_eq!(s.fsw, fsw);
+    // As printed: the NaN defaults (landing target latitude/longitude) are not equal to
+    // themselves.
+    assert_eq!(format!("{:?}", s.fsw), format!("{fsw:?}"));
     assert_eq!(s.fsw.nav_fix_timeout_s, 0.5);
 
     assert_eq!(
@@ -291,7 +293,8 @@ fn scenario_round_trips_through_toml() {
     let back = scenario::parse(&text, ScenarioOrigin::Builtin("roundtrip"))
         .expect("reparses")
         .scenario;
-    assert_eq!(back, s);
+    // As printed (NaN defaults are not equal to themselves).
+    assert_eq!(format!("{back:?}"), format!("{s:?}"));
 }
 
 #[test]
