@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::de::DeTable;
 
+use super::landing_target;
 use super::position::{dispersion_span, key_path_at, line_column, locate, Located};
 use super::{LoadedScenario, Scenario, ScenarioError, ScenarioErrorKind, ScenarioMeta, ScenarioOrigin};
 
@@ -95,8 +96,9 @@ pub fn parse(source: &str, origin: ScenarioOrigin) -> Result<LoadedScenario, Sce
             },
         )
     })?;
-    // 3. Ranges, placed at the offending key (or its table when it is a default).
-    if let Err(mut violation) = scenario.validate() {
+    // 3. Ranges, placed at the offending key (or its table when it is a default); a
+    //    landing target by latitude/longitude checked before and resolved after.
+    let value_err = |mut violation: super::Violation| {
         let found = locate(doc, &violation.key, violation.numeric_value);
         let (span, defaulted) = match found {
             Located::Value { path, span } => {
@@ -105,14 +107,18 @@ pub fn parse(source: &str, origin: ScenarioOrigin) -> Result<LoadedScenario, Sce
             }
             Located::Default { table_span } => (table_span, true),
         };
-        return Err(err(
+        err(
             span,
             ScenarioErrorKind::Value {
                 violation: Box::new(violation),
                 defaulted,
             },
-        ));
-    }
+        )
+    };
+    let mut scenario = scenario;
+    landing_target::check(&scenario).map_err(value_err)?;
+    scenario.validate().map_err(value_err)?;
+    landing_target::resolve(&mut scenario).map_err(value_err)?;
     // 4. Dispersions, placed at the entry's offending field.
     if let Err(e) = crate::dispersion::resolve_all(&scenario) {
         return Err(err(

@@ -18,7 +18,8 @@
 //!
 //! [`parse`] checks the syntax, the schema (unknown keys, types), then every range
 //! (`PlantParams::validate`, `InitialState::validate`, `FswConfig::validate`,
-//! [`StopRule::validate`]) and finally the dispersions (keys exist and are numeric, laws
+//! [`StopRule::validate`]; a landing target given by latitude/longitude is checked before
+//! and converted to North/East after, see [`lat_lon_to_north_east_m`]) and finally the dispersions (keys exist and are numeric, laws
 //! complete: [`crate::dispersion::resolve_all`]). Each error names the file, the 1-based
 //! line and column, what is wrong and how to fix it. `sil run` flies the nominal values:
 //! only `sil monte-carlo` applies the dispersions.
@@ -32,6 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::dispersion::Dispersion;
 
 mod error;
+mod landing_target;
 mod loader;
 mod position;
 #[cfg(test)]
@@ -39,6 +41,7 @@ mod tests;
 mod validation;
 
 pub use error::{ScenarioError, ScenarioErrorKind};
+pub use landing_target::{lat_lon_to_north_east_m, north_east_to_lat_lon_deg};
 pub use loader::{builtin_list, builtins, load, parse};
 
 /// A complete scenario: what is flown, with what parameters, until when.

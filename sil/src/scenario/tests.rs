@@ -1,6 +1,7 @@
 use super::error::{closest_name, levenshtein};
 use super::position::{glob, line_column};
 use super::*;
+use std::path::PathBuf;
 
 #[test]
 fn glob_matches() {
@@ -53,4 +54,92 @@ fn line_columns() {
     assert_eq!(line_column(s, 3), (2, 2));
     assert_eq!(line_column(s, s.len() - 1), (3, 2));
     assert_eq!(line_column(s, 1000), (3, 3));
+}
+
+/// A minimal scenario with `landing` as its `[fsw.guidance.landing]` table and `extra`
+/// after it.
+fn with_landing(landing: &str, extra: &str) -> Result<LoadedScenario, ScenarioError> {
+    let source = format!(
+        "[scenario]\nname = \"t\"\ndescription = \"landing target\"\n\n[fsw.guidance.landing]\n{landing}\n{extra}"
+    );
+    parse(&source, ScenarioOrigin::File(PathBuf::from("t.toml")))
+}
+
+#[test]
+fn a_target_by_latitude_longitude_becomes_north_east_of_the_release_point() {
+    // Release at (10°, 20°) on Titan (R = 2575 km): 0.1° North is R·0.1° = 4494.2 m, 0.2°
+    // East is R·cos 10°·0.2° = 8851.9 m.
+    let [n, e] = lat_lon_to_north_east_m(10.0, 20.0, 10.1, 20.2, 2_575_000.0);
+    assert!((n - 4_494.222_823_885).abs() < 1e-6, "{n}");
+    assert!((e - 8_851.890_961_454).abs() < 1e-6, "{e}");
+    let (lat, lon) = north_east_to_lat_lon_deg(10.0, 20.0, [n, e], 2_575_000.0);
+    assert!((lat - 10.1).abs() < 1e-12 && (lon - 20.2).abs() < 1e-12, "{lat} {lon}");
+    // Across the antimeridian: 179.9° → −179.9° is 0.2° East, at −30°.
+    let [_, e] = lat_lon_to_north_east_m(-30.0, 179.9, -30.0, -179.9, 2_575_000.0);
+    assert!((e - 7_784.222_271_505).abs() < 1e-6, "{e}");
+
+    let sc = with_landing(
+        "target_latitude_deg = 0.95\ntarget_longitude_deg = -0.1",
+        "[initial]\nlatitude_deg = 1.0\n\n[plant.environment]\nplanet_radius_m = 2000000.0",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let l = &sc.scenario.fsw.guidance.landing;
+    // With the scenario's own release point and planet radius: −0.05° and −0.1°.
+    assert!(
+        (f64::from(l.target_north_m) + 1_745.329_25).abs() < 1e-3,
+        "{}",
+        l.target_north_m
+    );
+    assert!(
+        (f64::from(l.target_east_m) + 3_490.126_86).abs() < 1e-3,
+        "{}",
+        l.target_east_m
+    );
+    assert_eq!((l.target_latitude_deg, l.target_longitude_deg), (0.95, -0.1));
+    // North/East alone stay as given.
+    let sc = with_landing("target_north_m = 100.0\ntarget_east_m = -5.0", "").unwrap();
+    let l = &sc.scenario.fsw.guidance.landing;
+    assert_eq!((l.target_north_m, l.target_east_m), (100.0, -5.0));
+}
+
+#[test]
+fn a_target_given_twice_or_by_half_a_position_is_refused() {
+    let both = with_landing(
+        "target_north_m = 20000.0\ntarget_latitude_deg = 0.1\ntarget_longitude_deg = 0.2",
+        "",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        both.starts_with("t.toml:6:1: fsw.guidance.landing.target_north_m = 20000 is invalid"),
+        "{both}"
+    );
+    assert!(both.contains("not both"), "{both}");
+    let lat_only = with_landing("target_latitude_deg = 0.1", "").unwrap_err().to_string();
+    assert!(
+        lat_only.starts_with("t.toml:6:1: fsw.guidance.landing.target_latitude_deg = 0.1 is invalid"),
+        "{lat_only}"
+    );
+    assert!(
+        lat_only.contains("given together with `fsw.guidance.landing.target_longitude_deg`"),
+        "{lat_only}"
+    );
+    let lon_only = with_landing("target_east_m = 0.0\ntarget_longitude_deg = 3.0", "")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        lon_only.starts_with("t.toml:7:1: fsw.guidance.landing.target_longitude_deg = 3 is invalid"),
+        "{lon_only}"
+    );
+    // 30° from the release point is 1.35e6 m on Titan: beyond the fsw's ±1e6 m.
+    let far = with_landing("target_latitude_deg = 30.0\ntarget_longitude_deg = 0.0", "")
+        .unwrap_err()
+        .to_string();
+    assert!(far.contains("within 1000000 m North and East"), "{far}");
+    assert!(far.contains("1348267 m North"), "{far}");
+    // Out of the latitude range: the fsw's own rule.
+    let bad = with_landing("target_latitude_deg = 95.0\ntarget_longitude_deg = 0.0", "")
+        .unwrap_err()
+        .to_string();
+    assert!(bad.contains("target_latitude_deg = 95 is out of range"), "{bad}");
 }
