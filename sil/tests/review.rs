@@ -552,31 +552,35 @@ proptest! {
 #[test]
 fn the_foxglove_layout_plots_fields_that_a_log_has() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("b.mcap");
-    fly(&shortened("blast_of_wind_nav", 20.0), 0, &path);
-    // topic → every field path of its first message (`a.b[2]`).
+    // topic → every field path of its first message (`a.b[2]`), of a flight with the
+    // navigation filter and of one in guidance mode landing_site (/fsw/landing).
     let mut fields: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    let (msgs, _) = messages(&path);
-    for (topic, _, _, data) in &msgs {
-        if fields.contains_key(topic) || !topic.starts_with('/') {
-            continue;
-        }
-        let value = match log::decode_bus(data) {
-            Ok(m)
-                if !topic.starts_with("/json")
-                    && !topic.starts_with("/foxglove")
-                    && topic != "/plant/truth"
-                    && topic != "/plant/end" =>
-            {
-                review::bus_json(&m)
+    for (name, seconds) in [("blast_of_wind_nav", 20.0), ("landing_site", 5.0)] {
+        let path = dir.path().join(format!("{name}.mcap"));
+        fly(&shortened(name, seconds), 0, &path);
+        let (msgs, _) = messages(&path);
+        for (topic, _, _, data) in &msgs {
+            if fields.contains_key(topic) || !topic.starts_with('/') {
+                continue;
             }
-            _ => serde_json::from_slice(data).unwrap(),
-        };
-        fields.insert(
-            topic.clone(),
-            review::flatten_json(&value).into_iter().map(|(k, _)| k).collect(),
-        );
+            let value = match log::decode_bus(data) {
+                Ok(m)
+                    if !topic.starts_with("/json")
+                        && !topic.starts_with("/foxglove")
+                        && topic != "/plant/truth"
+                        && topic != "/plant/end" =>
+                {
+                    review::bus_json(&m)
+                }
+                _ => serde_json::from_slice(data).unwrap(),
+            };
+            fields.insert(
+                topic.clone(),
+                review::flatten_json(&value).into_iter().map(|(k, _)| k).collect(),
+            );
+        }
     }
+    assert!(fields.contains_key("/json/fsw/landing"), "{:?}", fields.keys());
     let layout: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -587,7 +591,7 @@ fn the_foxglove_layout_plots_fields_that_a_log_has() {
     .unwrap();
     let mut checked = 0;
     for (id, config) in layout["configById"].as_object().unwrap() {
-        if !id.starts_with("Plot!") {
+        if !id.starts_with("Plot!") && !id.starts_with("StateTransitions!") {
             continue;
         }
         for p in config["paths"].as_array().unwrap() {
@@ -603,7 +607,7 @@ fn the_foxglove_layout_plots_fields_that_a_log_has() {
             checked += 1;
         }
     }
-    assert!(checked >= 30, "{checked}");
+    assert!(checked >= 46, "{checked}");
     assert_eq!(
         layout["configById"]["map!titanmap"]["followTopic"],
         "/foxglove/location"
