@@ -119,6 +119,7 @@ pub fn rates_table() -> Vec<(String, String)> {
         FSW_TELEMETRY_RATE_HZ,
         NAV_TELEMETRY_RATE_HZ,
         ATMOSPHERE_TELEMETRY_RATE_HZ,
+        LANDING_TELEMETRY_RATE_HZ,
         TRUTH_LOG_RATE_HZ,
         JSON_LOG_RATE_HZ,
         LOCATION_LOG_RATE_HZ,
