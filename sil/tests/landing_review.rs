@@ -191,6 +191,9 @@ fn a_landing_campaign_aggregates_its_misses_and_merges_to_the_same_bytes() {
     misses.sort_by(|a, b| a.0.total_cmp(&b.0));
     let d: Vec<f64> = misses.iter().map(|m| m.0).collect();
     assert_eq!(agg["runs_with_miss"], 4);
+    // The low release reaches its target: no run retargeted, the statistics are over all.
+    assert!(misses.iter().all(|m| !m.1), "{misses:?}");
+    assert!(agg["retargeted_miss_from_aim_max_m"].is_null());
     // Four values: the median halfway between the middle two, the 90th percentile at
     // rank 2.7, the 95th at 2.85.
     assert!(close(agg["miss_cep50_m"].as_f64().unwrap(), 0.5 * (d[1] + d[2]), 1e-9));

@@ -58,9 +58,7 @@ fn ballistic_has_the_thesis_values() {
     // Defaults except the pass-through navigation of the thesis' perfect-sensor set-up.
     let mut fsw = FswSection::default();
     fsw.nav.mode = fsw::nav::NavMode::PassThrough;
-    // As printed: the NaN defaults (landing target latitude/longitude) are not equal to
-    // themselves.
-    assert_eq!(format!("{:?}", s.fsw), format!("{fsw:?}"));
+    assert_eq!(s.fsw, fsw);
     assert_eq!(s.fsw.nav_fix_timeout_s, 0.5);
 
     assert_eq!(
@@ -293,8 +291,7 @@ fn scenario_round_trips_through_toml() {
     let back = scenario::parse(&text, ScenarioOrigin::Builtin("roundtrip"))
         .expect("reparses")
         .scenario;
-    // As printed (NaN defaults are not equal to themselves).
-    assert_eq!(format!("{back:?}"), format!("{s:?}"));
+    assert_eq!(back, s);
 }
 
 #[test]

@@ -29,9 +29,7 @@ fn every_builtin_round_trips_through_its_value_tree() {
             dispersion: Vec::new(),
             ..loaded.scenario.clone()
         };
-        // Compared as printed: a NaN key (`fsw.guidance.landing.target_latitude_deg`,
-        // not given) is not equal to itself, and prints the same.
-        assert_eq!(format!("{back:?}"), format!("{nominal:?}"), "{name}");
+        assert_eq!(back, nominal, "{name}");
     }
 }
 

@@ -101,24 +101,31 @@ pub const WITHIN_RADIUS_M: f64 = 1000.0;
 
 /// The landing accuracy of a campaign, over the runs whose summary has a finite
 /// `miss_distance_m` (runs of guidance mode `landing_site` that touched down); every key
-/// null when no run has one. Percentiles interpolate linearly between the sorted values
-/// (the value at rank (n − 1)·p, counted from 0: numpy's default), so CEP50 is the median.
+/// null when no run has one. The miss statistics are over the runs that flew to the
+/// target (not retargeted): a retargeted run's target was outside its reachable
+/// footprint, and its accuracy is the miss of the point it chose
+/// (`retargeted_miss_from_aim_max_m`). Percentiles interpolate linearly between the sorted
+/// values (the value at rank (n − 1)·p, counted from 0: numpy's default), so CEP50 is the
+/// median.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct LandingAggregate {
     /// Runs with a miss distance.
     pub runs_with_miss: Option<u64>,
-    /// \[m\] circular error probable: the median miss distance.
+    /// \[m\] circular error probable: the median miss distance (runs not retargeted).
     pub miss_cep50_m: Option<f64>,
-    /// \[m\] the 90th percentile of the miss distance.
+    /// \[m\] the 90th percentile of the miss distance (runs not retargeted).
     pub miss_cep90_m: Option<f64>,
-    /// \[m\] the 95th percentile of the miss distance.
+    /// \[m\] the 95th percentile of the miss distance (runs not retargeted).
     pub miss_p95_m: Option<f64>,
-    /// \[m\] the largest miss distance.
+    /// \[m\] the largest miss distance (runs not retargeted).
     pub miss_max_m: Option<f64>,
-    /// Runs that touched down within [`WITHIN_RADIUS_M`] = 1 km of the target.
+    /// Runs (all) that touched down within [`WITHIN_RADIUS_M`] = 1 km of the target.
     pub runs_within_1km: Option<u64>,
     /// Runs whose last landing message was retargeted (`retargeted` true).
     pub runs_retargeted: Option<u64>,
+    /// \[m\] the largest distance between a retargeted run's touchdown and the point it
+    /// chose (`miss_from_aim_m`); null without a retargeted run.
+    pub retargeted_miss_from_aim_max_m: Option<f64>,
 }
 
 /// The `p`-quantile (0 ≤ p ≤ 1) of ascending `sorted` values, linear between ranks;
@@ -134,17 +141,17 @@ pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
 }
 
 impl LandingAggregate {
-    /// From (miss distance \[m\], retargeted) of each run that has a miss distance, in
-    /// run-index order (non-finite distances are left out).
+    /// From (miss distance \[m\], retargeted, miss from the aim point \[m\]) of each run
+    /// that has a miss distance, in run-index order (non-finite distances are left out).
     #[must_use]
-    pub fn from_misses(misses: &[(f64, bool)]) -> Self {
-        let ok: Vec<(f64, bool)> = misses.iter().copied().filter(|m| m.0.is_finite()).collect();
+    pub fn from_misses(misses: &[(f64, bool, f64)]) -> Self {
+        let ok: Vec<(f64, bool, f64)> = misses.iter().copied().filter(|m| m.0.is_finite()).collect();
         if ok.is_empty() {
             return Self::default();
         }
-        let mut d: Vec<f64> = ok.iter().map(|m| m.0).collect();
+        let mut d: Vec<f64> = ok.iter().filter(|m| !m.1).map(|m| m.0).collect();
         d.sort_by(f64::total_cmp);
-        let count = |f: &dyn Fn(&(f64, bool)) -> bool| Some(ok.iter().filter(|m| f(m)).count() as u64);
+        let count = |f: &dyn Fn(&(f64, bool, f64)) -> bool| Some(ok.iter().filter(|m| f(m)).count() as u64);
         Self {
             runs_with_miss: Some(ok.len() as u64),
             miss_cep50_m: percentile(&d, 0.5),
@@ -153,14 +160,15 @@ impl LandingAggregate {
             miss_max_m: d.last().copied(),
             runs_within_1km: count(&|m| m.0 <= WITHIN_RADIUS_M),
             runs_retargeted: count(&|m| m.1),
+            retargeted_miss_from_aim_max_m: ok.iter().filter(|m| m.1).map(|m| m.2).reduce(f64::max),
         }
     }
 
-    /// From the run records (index order): the summaries' `miss_distance_m` and
-    /// `retargeted`.
+    /// From the run records (index order): the summaries' `miss_distance_m`,
+    /// `retargeted` and `miss_from_aim_m`.
     #[must_use]
     pub fn from_records(records: &[RunRecord]) -> Self {
-        let misses: Vec<(f64, bool)> = records
+        let misses: Vec<(f64, bool, f64)> = records
             .iter()
             .filter_map(|r| {
                 let s = r.summary.as_ref()?;
@@ -169,7 +177,11 @@ impl LandingAggregate {
                     .get("retargeted")
                     .and_then(serde_json::Value::as_bool)
                     .unwrap_or(false);
-                Some((d, retargeted))
+                let from_aim = s
+                    .get("miss_from_aim_m")
+                    .and_then(serde_json::Value::as_f64)
+                    .unwrap_or(f64::NAN);
+                Some((d, retargeted, from_aim))
             })
             .collect();
         Self::from_misses(&misses)

@@ -77,7 +77,7 @@ fn landing_aggregate_counts_the_runs_with_a_miss() {
         error: summary.is_none().then(|| "failed".to_owned()),
         summary,
     };
-    let miss = |d: f64, retargeted: bool| serde_json::json!({"miss_distance_m": d, "retargeted": retargeted});
+    let miss = |d: f64, retargeted: bool| serde_json::json!({"miss_distance_m": d, "retargeted": retargeted, "miss_from_aim_m": d / 100.0});
     // Ten misses 100, 200, … 1000 m plus a 2500 m one, three retargeted; a failed run, a
     // run without touchdown (null miss) and a run of another mode are not counted.
     let mut records: Vec<RunRecord> = (1..=10)
@@ -92,16 +92,19 @@ fn landing_aggregate_counts_the_runs_with_a_miss() {
     records.push(record(14, Some(serde_json::json!({"range_m": 3.0}))));
     let a = LandingAggregate::from_records(&records);
     assert_eq!(a.runs_with_miss, Some(11));
-    // Sorted: 100 … 1000, 2500; median (rank 5) 600 m.
-    assert_eq!(a.miss_cep50_m, Some(600.0));
-    // Rank 9: 1000 m; rank 9.5: 1000 + 0.5 · 1500.
-    assert_eq!(a.miss_cep90_m, Some(1000.0));
-    assert_eq!(a.miss_p95_m, Some(1750.0));
-    assert_eq!(a.miss_max_m, Some(2500.0));
+    // Not retargeted, sorted: 100, 200, 300, 500, 600, 700, 900, 1000; median (rank 3.5)
+    // 550 m; rank 6.3: 900 + 0.3 · 100; rank 6.65: 900 + 0.65 · 100.
+    assert_eq!(a.miss_cep50_m, Some(550.0));
+    let close = |v: Option<f64>, x: f64| (v.unwrap() - x).abs() < 1e-9;
+    assert!(close(a.miss_cep90_m, 930.0), "{:?}", a.miss_cep90_m);
+    assert!(close(a.miss_p95_m, 965.0), "{:?}", a.miss_p95_m);
+    assert_eq!(a.miss_max_m, Some(1000.0));
     assert_eq!(a.runs_within_1km, Some(10));
     assert_eq!(a.runs_retargeted, Some(3));
+    // Retargeted 400, 800, 2500 m: 4, 8, 25 m from their aim points.
+    assert_eq!(a.retargeted_miss_from_aim_max_m, Some(25.0));
     let json = serde_json::to_value(&a).unwrap();
-    assert_eq!(json["miss_cep50_m"], 600.0);
+    assert_eq!(json["miss_cep50_m"], 550.0);
 
     // No run with a miss: every key null.
     let none = LandingAggregate::from_records(&records[11..]);

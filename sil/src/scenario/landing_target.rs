@@ -73,24 +73,23 @@ fn violation(key: &str, value: String, expected: String) -> Violation {
 /// Before the ranges: a target by latitude/longitude gives both and no North/East.
 pub(super) fn check(scenario: &Scenario) -> Result<(), Violation> {
     let p = &scenario.fsw.guidance.landing;
-    let (lat, lon) = (p.target_latitude_deg, p.target_longitude_deg);
-    match (lat.is_nan(), lon.is_nan()) {
-        (true, true) => return Ok(()),
-        (false, true) => {
+    match (p.target_latitude_deg, p.target_longitude_deg) {
+        (None, None) => return Ok(()),
+        (Some(lat), None) => {
             return Err(violation(
                 LAT,
                 lat.to_string(),
                 format!("given together with `{LON}` (a target by latitude/longitude needs both), or removed to give the target as `target_north_m` / `target_east_m`"),
             ))
         }
-        (true, false) => {
+        (None, Some(lon)) => {
             return Err(violation(
                 LON,
                 lon.to_string(),
                 format!("given together with `{LAT}` (a target by latitude/longitude needs both), or removed to give the target as `target_north_m` / `target_east_m`"),
             ))
         }
-        (false, false) => {}
+        (Some(_), Some(_)) => {}
     }
     for (key, v) in [
         ("fsw.guidance.landing.target_north_m", p.target_north_m),
@@ -111,21 +110,21 @@ pub(super) fn check(scenario: &Scenario) -> Result<(), Violation> {
 /// `target_east_m` (the latitude/longitude stay as given; the fsw ignores them).
 pub(super) fn resolve(scenario: &mut Scenario) -> Result<(), Violation> {
     let p = scenario.fsw.guidance.landing;
-    if p.target_latitude_deg.is_nan() {
+    let (Some(lat), Some(lon)) = (p.target_latitude_deg, p.target_longitude_deg) else {
         return Ok(());
-    }
+    };
     let init = &scenario.initial;
     let [n, e] = lat_lon_to_north_east_m(
         init.latitude_deg,
         init.longitude_deg,
-        p.target_latitude_deg,
-        p.target_longitude_deg,
+        lat,
+        lon,
         scenario.plant.environment.planet_radius_m,
     );
     if !(n.abs() <= TARGET_RANGE_M && e.abs() <= TARGET_RANGE_M) {
         return Err(violation(
             LAT,
-            format!("{}, longitude {}", p.target_latitude_deg, p.target_longitude_deg),
+            format!("{lat}, longitude {lon}"),
             format!("a target within {TARGET_RANGE_M} m North and East of the release point (latitude {}, longitude {}): this one is {n:.0} m North, {e:.0} m East", init.latitude_deg, init.longitude_deg),
         ));
     }

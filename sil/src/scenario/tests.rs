@@ -95,7 +95,10 @@ fn a_target_by_latitude_longitude_becomes_north_east_of_the_release_point() {
         "{}",
         l.target_east_m
     );
-    assert_eq!((l.target_latitude_deg, l.target_longitude_deg), (0.95, -0.1));
+    assert_eq!(
+        (l.target_latitude_deg, l.target_longitude_deg),
+        (Some(0.95), Some(-0.1))
+    );
     // North/East alone stay as given.
     let sc = with_landing("target_north_m = 100.0\ntarget_east_m = -5.0", "").unwrap();
     let l = &sc.scenario.fsw.guidance.landing;

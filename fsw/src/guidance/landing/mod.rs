@@ -40,10 +40,13 @@ pub struct LandingParams {
     /// \[deg\] target latitude, the alternative to `target_north_m` / `target_east_m`: the
     /// ground (the SIL's scenario loader) converts it to them before the upload, and
     /// refuses a table that gives both. The fsw flies `target_north_m` / `target_east_m`
-    /// only. Default NaN (not given), range [−90, 90].
-    pub target_latitude_deg: f64,
-    /// \[deg\] target longitude, with `target_latitude_deg`. Default NaN, range [−360, 360].
-    pub target_longitude_deg: f64,
+    /// only. Default: not given, range [−90, 90].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_latitude_deg: Option<f64>,
+    /// \[deg\] target longitude, with `target_latitude_deg`. Default: not given, range
+    /// [−360, 360].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_longitude_deg: Option<f64>,
     /// \[deg/s\] turn rate the heading loop reaches at full deflection (δ_max) at
     /// `turn_rate_ref_altitude_m`, in the on-board model atmosphere. Default 1.3: the rate
     /// of the 120° turn onto final at 1.7 km in `landing_site` (NDI through the motors and
@@ -89,8 +92,8 @@ impl Default for LandingParams {
         Self {
             target_north_m: 0.0,
             target_east_m: 0.0,
-            target_latitude_deg: f64::NAN,
-            target_longitude_deg: f64::NAN,
+            target_latitude_deg: None,
+            target_longitude_deg: None,
             turn_rate_ref_dps: 1.3,
             turn_rate_ref_altitude_m: 0.0,
             wind_residual_band_m: 2000.0,
@@ -113,18 +116,19 @@ impl LandingParams {
         check("fsw.guidance.landing.target_north_m", t, t.abs() <= 1e6, "[-1e6, 1e6]")?;
         let t = self.target_east_m;
         check("fsw.guidance.landing.target_east_m", t, t.abs() <= 1e6, "[-1e6, 1e6]")?;
-        let (lat, lon) = (self.target_latitude_deg, self.target_longitude_deg);
-        if !(lat.is_nan() && lon.is_nan()) {
+        if let Some(lat) = self.target_latitude_deg {
             check(
                 "fsw.guidance.landing.target_latitude_deg",
                 lat as f32,
-                lat.abs() <= 90.0,
+                lat.abs() <= 90.0 && self.target_longitude_deg.is_some(),
                 "[-90, 90], given with target_longitude_deg",
             )?;
+        }
+        if let Some(lon) = self.target_longitude_deg {
             check(
                 "fsw.guidance.landing.target_longitude_deg",
                 lon as f32,
-                lon.abs() <= 360.0,
+                lon.abs() <= 360.0 && self.target_latitude_deg.is_some(),
                 "[-360, 360], given with target_latitude_deg",
             )?;
         }
