@@ -179,3 +179,30 @@ fn nine_dof_maneuver_over_100_runs_rises_and_recovers_against_its_straight_twin(
     assert!((r.after_predicted - 1.0).abs() < 0.01, "{r:?}");
     assert!((r.after_real - 1.0).abs() < 0.02, "{r:?}");
 }
+
+/// Issue 20: 200 runs of `landing_site_dispersed`. The bounds are what the law holds today
+/// (session 14: over the runs not retargeted CEP50 ≈ 200 m, every one within 1 km; the
+/// others retargeted and at their chosen points); the issue's CEP50 ≤ 75 m and P95 ≤ 300 m
+/// are open (docs/landing.md).
+#[test]
+#[ignore = "200 whole descents, ≈ 12 min on 2 cores: make test-campaigns"]
+fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
+    let dir = tempfile::tempdir().unwrap();
+    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+    let agg = system_tests::campaign(&builtin("landing_site_dispersed"), 0, 200, jobs, dir.path(), true);
+    let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
+    eprintln!(
+        "CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m (not retargeted); {} retargeted, at most {:.0} m from their points; {} within 1 km",
+        get("miss_cep50_m"),
+        get("miss_cep90_m"),
+        get("miss_p95_m"),
+        get("miss_max_m"),
+        get("runs_retargeted"),
+        agg["retargeted_miss_from_aim_max_m"].as_f64().unwrap_or(f64::NAN),
+        get("runs_within_1km"),
+    );
+    assert_eq!(get("runs_with_miss"), 200.0);
+    assert!(get("miss_max_m") < 1000.0);
+    assert!(get("retargeted_miss_from_aim_max_m") < 200.0);
+    assert!(get("miss_cep50_m") < 300.0);
+}

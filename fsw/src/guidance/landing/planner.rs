@@ -47,6 +47,9 @@ use crate::guidance::landing::{
 use crate::math::wrap_pi;
 use crate::model::VehicleParams;
 
+/// \[1\] surplus over the air distance A above which a final (still longer than twice the
+/// final length) is abandoned for homing: the weave burns at most about a third of A.
+const FINAL_ABORT_SURPLUS_FRACTION: f32 = 0.5;
 /// \[s\] lag from a heading command to the turn at the full rate (heading loop, command
 /// low-pass, motors): measured ≈ 5 s in `landing_site` (the 0.1 Hz command cut-off alone
 /// is 1.6 s).
@@ -296,6 +299,22 @@ impl LandingPlanner {
         self.plans_done += 1;
         self.radius_m = self.p.pattern_radius_factor * j.glide.turn_radius_m;
         let wg = j.wind.at(0.0);
+        // A final far too long to burn its surplus (high up, after a straight-in on a wind
+        // estimate that has changed since) goes back to homing on the pattern.
+        if self.phase == LandingPhase::Final
+            && j.air_m > 2.0 * self.p.final_length_m
+            && self.direct_overshoot() > FINAL_ABORT_SURPLUS_FRACTION * j.air_m + self.p.final_margin_m
+        {
+            self.phase = LandingPhase::Homing;
+        }
+        // So does a final whose target has left the footprint (the wind has changed): it is
+        // retargeted below.
+        if self.phase == LandingPhase::Final
+            && j.air_m > 2.0 * self.p.final_length_m
+            && !self.plan.footprint.is_some_and(|f| f.contains(self.target))
+        {
+            self.phase = LandingPhase::Homing;
+        }
         if self.phase != LandingPhase::Final {
             if wg[0] * wg[0] + wg[1] * wg[1] > 0.01 {
                 self.chi_rad = libm::atan2f(-wg[1], -wg[0]);
@@ -327,7 +346,9 @@ impl LandingPlanner {
                 let pos = x.position_ne_m;
                 let b = bearing(pos, self.target);
                 let detour = dist(pos, self.center) + dist(self.center, self.target) - dist(pos, self.target);
-                if self.direct_overshoot() <= margin + detour.max(0.0) {
+                // Only on a wind profile fit: the wind estimate alone (right after release)
+                // is held for the whole glide, and its drift may be far off.
+                if j.wind.has_fit && self.direct_overshoot() <= margin + detour.max(0.0) {
                     self.enter_final(b);
                 }
             }
