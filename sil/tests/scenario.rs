@@ -89,6 +89,12 @@ fn every_builtin_parses_validates_and_is_named_after_its_file() {
         let on_disk = std::fs::read_to_string(format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR")))
             .expect("built-in file exists");
         assert_eq!(on_disk, *source);
+        // The firmware takes the fsw configuration as postcard (no skipped fields, a
+        // 4096-byte buffer): it must come back the same.
+        let body = postcard::to_allocvec(&loaded.scenario.fsw).expect("encodes");
+        assert!(body.len() <= 4096, "built-in {name}: {} bytes", body.len());
+        let back: FswSection = postcard::from_bytes(&body).unwrap_or_else(|e| panic!("built-in {name}: {e}"));
+        assert_eq!(back, loaded.scenario.fsw, "built-in {name}");
     }
     let list = scenario::builtin_list();
     assert_eq!(list.len(), builtins.len());

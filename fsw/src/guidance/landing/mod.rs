@@ -41,11 +41,9 @@ pub struct LandingParams {
     /// ground (the SIL's scenario loader) converts it to them before the upload, and
     /// refuses a table that gives both. The fsw flies `target_north_m` / `target_east_m`
     /// only. Default: not given, range [−90, 90].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub target_latitude_deg: Option<f64>,
     /// \[deg\] target longitude, with `target_latitude_deg`. Default: not given, range
     /// [−360, 360].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub target_longitude_deg: Option<f64>,
     /// \[deg/s\] turn rate the heading loop reaches at full deflection (δ_max) at
     /// `turn_rate_ref_altitude_m`, in the on-board model atmosphere. Default 1.3: the rate
