@@ -14,8 +14,8 @@
 #   make run-pil        the same descent with the fsw firmware under QEMU in the loop
 #                       (processor in the loop): out/$(SCENARIO)_pil.mcap and .json
 #   make pil-test       the PIL tests (sil/tests/pil.rs, need qemu-system-arm): 600 s of
-#                       blast_of_wind in PIL and in SIL, every message of both logs identical;
-#                       Ctrl-C, kill, firmware failure
+#                       blast_of_wind and a whole landing_site descent in PIL and in SIL,
+#                       every message of both logs identical; Ctrl-C, kill, firmware failure
 #   make pil-insn       instructions per fsw step of the firmware over a whole PIL descent of
 #                       $(SCENARIO), counted by a QEMU plugin (tools/qemu-insn-per-tick.c; gcc)
 #   make mcap-readers   install the MCAP readers of tools/mcap-readers: `npm ci` (@mcap/core,

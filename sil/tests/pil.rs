@@ -63,13 +63,27 @@ fn read(
 #[test]
 #[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
 fn the_firmware_flies_blast_of_wind_frame_for_frame_as_the_sil() {
-    let dir = tempfile::tempdir().unwrap();
     // 600 s: the blast starts at 200 s, the wind prediction refits at 300 s
     // (`SIL_PIL_TEST_MAX_TIME_S=20000` flies the whole descent, `SIL_PIL_TEST_SCENARIO`
     // another scenario).
     let name = std::env::var("SIL_PIL_TEST_SCENARIO").unwrap_or_else(|_| "blast_of_wind".to_owned());
-    let mut sc = scenario::load(&name).unwrap();
     let max_time_s: f64 = std::env::var("SIL_PIL_TEST_MAX_TIME_S").map_or(600.0, |v| v.parse().unwrap());
+    pil_flies_as_the_sil(&name, max_time_s);
+}
+
+/// Issue 20: a whole `landing_site` descent (homing, pattern, final, touchdown: ≈ 6750 s,
+/// 4.5 min under QEMU) in PIL and SIL, every message identical.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn the_firmware_flies_a_whole_landing_site_descent_frame_for_frame_as_the_sil() {
+    pil_flies_as_the_sil("landing_site", 20_000.0);
+}
+
+/// Fly `name` for `max_time_s` (or to touchdown) in SIL and in PIL: the same summary, every
+/// message of both logs identical, and `sil replay` of the PIL log identical.
+fn pil_flies_as_the_sil(name: &str, max_time_s: f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario::load(name).unwrap();
     sc.scenario.stop.max_time_s = max_time_s;
     let (sil_log, pil_log) = (dir.path().join("sil.mcap"), dir.path().join("pil.mcap"));
     let sil_out = run(
