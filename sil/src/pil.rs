@@ -102,6 +102,12 @@ pub enum PilError {
         /// How long it was given.
         waited: Duration,
     },
+    /// The fsw configuration cannot be sent to the firmware (it does not encode, or is
+    /// larger than the firmware's buffer).
+    ConfigNotSendable {
+        /// Why.
+        reason: String,
+    },
     /// The firmware exited with a failure at the end of the run.
     BadExit {
         /// QEMU's exit status.
@@ -148,6 +154,10 @@ impl core::fmt::Display for PilError {
                 f,
                 "the PIL firmware did not answer the tick at t = {time_s:.3} s within {} s (hung?); QEMU was stopped",
                 waited.as_secs()
+            ),
+            PilError::ConfigNotSendable { reason } => write!(
+                f,
+                "the fsw configuration cannot be sent to the PIL firmware: {reason}\n  = help: fly it in SIL (without --pil), or shorten the configuration (e.g. fewer heading-profile steps or wind-prediction update times)"
             ),
             PilError::BadExit { status, stderr } => write!(
                 f,
@@ -249,11 +259,24 @@ impl core::fmt::Debug for PilLink {
     }
 }
 
+/// \[bytes\] largest configuration the firmware takes (`CONFIG_MAX_LEN` of fsw/firmware).
+pub const FIRMWARE_CONFIG_MAX_LEN: usize = 4096;
+
 /// The configuration preamble the firmware reads first (with a fault injection: the
-/// tick count after which it panics).
-#[must_use]
-pub fn config_preamble(config: &FswConfig, panic_after_ticks: Option<u64>) -> Vec<u8> {
-    let body = postcard::to_allocvec(config).unwrap_or_default();
+/// tick count after which it panics); an error when the configuration does not encode or
+/// does not fit the firmware's buffer.
+pub fn config_preamble(config: &FswConfig, panic_after_ticks: Option<u64>) -> Result<Vec<u8>, PilError> {
+    let body = postcard::to_allocvec(config).map_err(|e| PilError::ConfigNotSendable {
+        reason: format!("postcard: {e}"),
+    })?;
+    if body.len() > FIRMWARE_CONFIG_MAX_LEN {
+        return Err(PilError::ConfigNotSendable {
+            reason: format!(
+                "{} bytes, the firmware takes at most {FIRMWARE_CONFIG_MAX_LEN}",
+                body.len()
+            ),
+        });
+    }
     let mut out = if panic_after_ticks.is_some() {
         b"FSWP".to_vec()
     } else {
@@ -265,7 +288,7 @@ pub fn config_preamble(config: &FswConfig, panic_after_ticks: Option<u64>) -> Ve
     if let Some(k) = panic_after_ticks {
         out.extend_from_slice(&k.to_le_bytes());
     }
-    out
+    Ok(out)
 }
 
 /// QEMU's arguments for `firmware` (before `options.qemu_args`).
@@ -425,7 +448,7 @@ impl PilLink {
             exchange_period_s: FSW_DT_S / f64::from(crate::run::TickSchedule::for_fsw(config).exchanges_per_tick),
             identity,
         };
-        link.send(&config_preamble(config, options.inject_panic_after_ticks))?;
+        link.send(&config_preamble(config, options.inject_panic_after_ticks)?)?;
         Ok(link)
     }
 

@@ -90,9 +90,14 @@ fn every_builtin_parses_validates_and_is_named_after_its_file() {
             .expect("built-in file exists");
         assert_eq!(on_disk, *source);
         // The firmware takes the fsw configuration as postcard (no skipped fields, a
-        // 4096-byte buffer): it must come back the same.
+        // 4096-byte buffer): it must be sendable and come back the same.
+        sil::pil::config_preamble(&loaded.scenario.fsw, None).unwrap_or_else(|e| panic!("built-in {name}: {e}"));
         let body = postcard::to_allocvec(&loaded.scenario.fsw).expect("encodes");
-        assert!(body.len() <= 4096, "built-in {name}: {} bytes", body.len());
+        assert!(
+            body.len() <= sil::pil::FIRMWARE_CONFIG_MAX_LEN,
+            "built-in {name}: {} bytes",
+            body.len()
+        );
         let back: FswSection = postcard::from_bytes(&body).unwrap_or_else(|e| panic!("built-in {name}: {e}"));
         assert_eq!(back, loaded.scenario.fsw, "built-in {name}");
     }
