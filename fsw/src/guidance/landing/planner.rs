@@ -39,7 +39,7 @@ use interfaces::{Header, LandingTelemetry};
 pub use interfaces::{LandingPhase, RetargetReason};
 
 use crate::config::ConfigError;
-use crate::guidance::landing::predict::{glide_step, touchdown_from};
+use crate::guidance::landing::predict::{glide_step, touchdown_from, Touchdown};
 use crate::guidance::landing::{
     Footprint, Glide, GlideInput, GlideParams, GlidePerformance, GlideTrim, LandingParams, TrimInput, WindBelow,
     WindBlend, WindBlendParams, WindInput, FOOTPRINT_HEADINGS, PREDICTION_STEPS,
@@ -162,6 +162,10 @@ struct Plan {
     valid: bool,
     job: Job,
     footprint: Option<Footprint>,
+    /// The straight glide on the job's heading (reported every tick, made once a plan).
+    touchdown: Touchdown,
+    /// \[m/s\] the job's wind at the ground.
+    ground_wind_ne_mps: [f32; 2],
 }
 
 /// The planner (state: phase, latest plan, running job).
@@ -241,6 +245,13 @@ impl LandingPlanner {
                 valid: false,
                 job,
                 footprint: None,
+                touchdown: Touchdown {
+                    touchdown_ne_m: [f32::NAN; 2],
+                    time_to_go_s: f32::NAN,
+                    air_distance_m: f32::NAN,
+                    drift_ne_m: [f32::NAN; 2],
+                },
+                ground_wind_ne_mps: [f32::NAN; 2],
             },
         }
     }
@@ -290,15 +301,17 @@ impl LandingPlanner {
     /// Finish the job: footprint, approach geometry, phase decisions.
     fn finish(&mut self, x: &PlannerInput) -> u32 {
         let j = self.job;
+        let wg = j.wind.at(0.0);
         self.plan = Plan {
             valid: true,
             job: j,
             footprint: Some(Footprint::from_glide(j.from_ne_m, j.air_m, j.drift_ne_m)),
+            touchdown: touchdown_from(j.from_ne_m, j.air_m, j.drift_ne_m, j.time_s, j.heading_rad),
+            ground_wind_ne_mps: wg,
         };
         self.job.active = false;
         self.plans_done += 1;
         self.radius_m = self.p.pattern_radius_factor * j.glide.turn_radius_m;
-        let wg = j.wind.at(0.0);
         // A final far too long to burn its surplus (high up, after a straight-in on a wind
         // estimate that has changed since) goes back to homing on the pattern.
         if self.phase == LandingPhase::Final
@@ -485,12 +498,10 @@ impl LandingPlanner {
             let psi_c = track - libm::asinf((cross / v).clamp(-0.95, 0.95));
             heading_cmd_rad = x.heading_rad + wrap_pi(psi_c - x.heading_rad);
         }
-        let j = &self.plan.job;
-        let (td, t_go, e) = if self.plan.valid {
-            let t = touchdown_from(j.from_ne_m, j.air_m, j.drift_ne_m, j.time_s, j.heading_rad);
-            (t.touchdown_ne_m, t.time_to_go_s, self.overshoot(self.chi_rad))
+        let e = if self.plan.valid {
+            self.overshoot(self.chi_rad)
         } else {
-            ([f32::NAN; 2], f32::NAN, f32::NAN)
+            f32::NAN
         };
         let cross_track_error_m = if ok && self.chi_rad.is_finite() {
             let (s, c) = libm::sincosf(self.chi_rad);
@@ -501,8 +512,8 @@ impl LandingPlanner {
         PlannerOutput {
             phase: self.phase,
             heading_cmd_rad,
-            predicted_touchdown_ne_m: td,
-            time_to_go_s: t_go,
+            predicted_touchdown_ne_m: self.plan.touchdown.touchdown_ne_m,
+            time_to_go_s: self.plan.touchdown.time_to_go_s,
             distance_to_go_m: if ok { dist(x.position_ne_m, self.aim) } else { f32::NAN },
             approach_heading_rad: self.chi_rad,
             along_track_error_m: e,
@@ -515,11 +526,7 @@ impl LandingPlanner {
             pattern_radius_m: self.radius_m,
             trim_airspeed_horizontal_mps: trim.0,
             trim_sink_rate_mps: trim.1,
-            ground_wind_ne_mps: if self.plan.valid {
-                self.plan.job.wind.at(0.0)
-            } else {
-                [f32::NAN; 2]
-            },
+            ground_wind_ne_mps: self.plan.ground_wind_ne_mps,
             work_this_tick: work,
             plans_done: self.plans_done,
         }
