@@ -171,12 +171,12 @@ fn fly(
             g.airspeed_horizontal_mps * s.psi.cos() + w[0],
             g.airspeed_horizontal_mps * s.psi.sin() + w[1],
         ];
-        if out.phase == LandingPhase::Final {
+        if out.report.phase == LandingPhase::Final {
             // Into the wind; in (near) still air, along the approach heading.
             let from = if w[0].hypot(w[1]) > 0.1 {
                 (-w[1]).atan2(-w[0])
             } else {
-                out.approach_heading_rad
+                out.report.approach_heading_rad
             };
             track_vs_wind.push(wrap_pi(v[1].atan2(v[0]) - from).to_degrees());
         }
@@ -213,8 +213,8 @@ fn start() -> Sim {
 fn phase_order(outs: &[PlannerOutput]) -> Vec<LandingPhase> {
     let mut v: Vec<LandingPhase> = Vec::new();
     for o in outs {
-        if v.last() != Some(&o.phase) {
-            v.push(o.phase);
+        if v.last() != Some(&o.report.phase) {
+            v.push(o.report.phase);
         }
     }
     v
@@ -235,7 +235,7 @@ fn check_landing(name: &str, wind: &dyn Fn(f32) -> [f32; 2], fit: [f32; 4], targ
     assert!(miss < bound_m, "{name}: miss {miss} m");
     assert!(outs
         .iter()
-        .all(|o| !o.retargeted && o.work_this_tick <= MAX_WORK_PER_TICK));
+        .all(|o| !o.report.retargeted && o.work_this_tick <= MAX_WORK_PER_TICK));
     // After the turn onto final (first tick within 20°): the weave burns the surplus at
     // up to final_max_offset_deg either side, its mean track is into the wind.
     let turned = on_final.iter().position(|a| a.abs() < 20.0).expect("turns onto final");
@@ -278,8 +278,8 @@ fn an_unreachable_target_is_retargeted_and_the_chosen_point_reached() {
     let mut pl = planner(target);
     let (s, outs, _) = fly(&mut pl, start(), &|_| [0.5, 0.0], NO_FIT);
     let last = outs.last().unwrap();
-    assert!(last.retargeted && last.retarget_reason == RetargetReason::OutsideFootprint);
-    let aim = last.aim_point_ne_m;
+    assert!(last.report.retargeted && last.report.retarget_reason == RetargetReason::OutsideFootprint);
+    let aim = last.report.aim_point_ne_m;
     let miss = ((s.pos[0] - aim[0]).powi(2) + (s.pos[1] - aim[1]).powi(2)).sqrt();
     println!("unreachable: aim {aim:?}, touchdown {:?}, miss {miss:.1} m", s.pos);
     assert!(miss < 100.0, "miss of the chosen point {miss}");
@@ -304,12 +304,12 @@ fn reset_mid_run_gives_the_first_step_again() {
         wind_profile_fit: NO_FIT,
     };
     let first = pl.step(&x);
-    assert_eq!(first.phase, LandingPhase::Homing);
+    assert_eq!(first.report.phase, LandingPhase::Homing);
     assert!(
         (first.heading_cmd_rad - 2000f32.atan2(1500.0)).abs() < 1e-5,
         "homes on T first"
     );
-    assert_eq!(first.plans_done, 0);
+    assert_eq!(first.report.plans_done, 0);
     let _ = fly(&mut pl, start(), &|_| [0.0, 0.0], NO_FIT);
     pl.reset();
     // Debug text: NaN fields (no plan yet) compare unequal as f32.

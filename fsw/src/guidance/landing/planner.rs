@@ -101,46 +101,15 @@ pub struct PlannerInput {
 /// What the planner commands and reports in one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerOutput {
-    /// Phase after this tick.
-    pub phase: LandingPhase,
     /// \[rad\] heading command on the continuous heading (for `NdiHeading`); NaN when the
     /// input is not usable.
     pub heading_cmd_rad: f32,
-    /// \[m\] [North, East] touchdown of a straight glide on the heading of the last plan.
-    pub predicted_touchdown_ne_m: [f32; 2],
-    /// \[s\] time to go of that glide.
-    pub time_to_go_s: f32,
-    /// \[m\] horizontal distance to the aim point.
-    pub distance_to_go_m: f32,
-    /// \[rad\] approach heading χ (into the ground wind; frozen on final).
-    pub approach_heading_rad: f32,
-    /// \[m\] along-line overshoot e of a straight glide on χ (positive: beyond the target).
-    pub along_track_error_m: f32,
-    /// \[m\] offset from the approach line through the target along χ, right positive.
-    pub cross_track_error_m: f32,
-    /// The aim point is not the target.
-    pub retargeted: bool,
-    /// Why.
-    pub retarget_reason: RetargetReason,
-    /// \[m\] [North, East] target.
-    pub target_ne_m: [f32; 2],
-    /// \[m\] [North, East] point flown to: C (homing), T (final), the nearest reachable
-    /// point (retargeted).
-    pub aim_point_ne_m: [f32; 2],
-    /// \[m\] [North, East] energy-management point C.
-    pub pattern_center_ne_m: [f32; 2],
-    /// \[m\] pattern radius R_p.
-    pub pattern_radius_m: f32,
-    /// \[m/s\] straight-flight V_h here ([`GlideTrim`]).
-    pub trim_airspeed_horizontal_mps: f32,
-    /// \[m/s\] straight-flight V_z here.
-    pub trim_sink_rate_mps: f32,
-    /// \[m/s\] [North, East] wind of the last plan at the ground.
-    pub ground_wind_ne_mps: [f32; 2],
     /// Evaluations this tick (≤ [`MAX_WORK_PER_TICK`]).
     pub work_this_tick: u32,
-    /// Plans completed so far.
-    pub plans_done: u32,
+    /// What the planner reports: this tick's `/fsw/landing` message (phase, target, aim
+    /// point, predicted touchdown, approach geometry, trim, ground wind), its header left
+    /// at the default (the fsw stamps it, [`PlannerOutput::telemetry`]).
+    pub report: LandingTelemetry,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -510,53 +479,37 @@ impl LandingPlanner {
             f32::NAN
         };
         PlannerOutput {
-            phase: self.phase,
             heading_cmd_rad,
-            predicted_touchdown_ne_m: self.plan.touchdown.touchdown_ne_m,
-            time_to_go_s: self.plan.touchdown.time_to_go_s,
-            distance_to_go_m: if ok { dist(x.position_ne_m, self.aim) } else { f32::NAN },
-            approach_heading_rad: self.chi_rad,
-            along_track_error_m: e,
-            cross_track_error_m,
-            retargeted: self.reason != RetargetReason::None,
-            retarget_reason: self.reason,
-            target_ne_m: self.target,
-            aim_point_ne_m: self.aim,
-            pattern_center_ne_m: self.center,
-            pattern_radius_m: self.radius_m,
-            trim_airspeed_horizontal_mps: trim.0,
-            trim_sink_rate_mps: trim.1,
-            ground_wind_ne_mps: self.plan.ground_wind_ne_mps,
             work_this_tick: work,
-            plans_done: self.plans_done,
+            report: LandingTelemetry {
+                header: Header::default(),
+                phase: self.phase,
+                retargeted: self.reason != RetargetReason::None,
+                retarget_reason: self.reason,
+                target_ne_m: self.target,
+                aim_point_ne_m: self.aim,
+                predicted_touchdown_ne_m: self.plan.touchdown.touchdown_ne_m,
+                time_to_go_s: self.plan.touchdown.time_to_go_s,
+                distance_to_go_m: if ok { dist(x.position_ne_m, self.aim) } else { f32::NAN },
+                approach_heading_rad: self.chi_rad,
+                along_track_error_m: e,
+                cross_track_error_m,
+                pattern_center_ne_m: self.center,
+                pattern_radius_m: self.radius_m,
+                trim_airspeed_horizontal_mps: trim.0,
+                trim_sink_rate_mps: trim.1,
+                ground_wind_ne_mps: self.plan.ground_wind_ne_mps,
+                plans_done: self.plans_done,
+            },
         }
     }
 }
 
 impl PlannerOutput {
-    /// The bus message of this output.
+    /// The bus message of this output, stamped with `header`.
     #[must_use]
     pub fn telemetry(&self, header: Header) -> LandingTelemetry {
-        LandingTelemetry {
-            header,
-            phase: self.phase,
-            retargeted: self.retargeted,
-            retarget_reason: self.retarget_reason,
-            target_ne_m: self.target_ne_m,
-            aim_point_ne_m: self.aim_point_ne_m,
-            predicted_touchdown_ne_m: self.predicted_touchdown_ne_m,
-            time_to_go_s: self.time_to_go_s,
-            distance_to_go_m: self.distance_to_go_m,
-            approach_heading_rad: self.approach_heading_rad,
-            along_track_error_m: self.along_track_error_m,
-            cross_track_error_m: self.cross_track_error_m,
-            pattern_center_ne_m: self.pattern_center_ne_m,
-            pattern_radius_m: self.pattern_radius_m,
-            trim_airspeed_horizontal_mps: self.trim_airspeed_horizontal_mps,
-            trim_sink_rate_mps: self.trim_sink_rate_mps,
-            ground_wind_ne_mps: self.ground_wind_ne_mps,
-            plans_done: self.plans_done,
-        }
+        LandingTelemetry { header, ..self.report }
     }
 }
 
