@@ -157,6 +157,24 @@ fn a_20_run_dispersed_campaign_lands_within_1_km_or_retargets() {
     assert!(get("miss_cep50_m") < 300.0);
 }
 
+/// Runs 40 and 264 of `landing_site_dispersed` (base seed 0) enter their final beside and
+/// beyond the target (the strong ground wind carried the pattern off): the line's
+/// intercept led away from the target and they overshot by 3665 and 3443 m (session 14's
+/// 500-run campaign). Homing on the target past it, they land within 1 km (581 and 657 m
+/// in session 15).
+#[test]
+fn a_final_entered_past_the_target_turns_back_to_it() {
+    let sc = builtin("landing_site_dispersed");
+    for run in [40, 264] {
+        let dir = tempfile::tempdir().unwrap();
+        let agg = system_tests::campaign_from(&sc, 0, run, 1, 1, dir.path(), false);
+        let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
+        println!("run {run}: miss {:.0} m", get("miss_max_m"));
+        assert_eq!(get("runs_retargeted"), 0.0, "run {run}");
+        assert!(get("miss_max_m") < 1000.0, "run {run}: {} m", get("miss_max_m"));
+    }
+}
+
 /// The issue's bound for `landing_site` (issue 20): every seed 0–5 within 50 m. Open: the
 /// law misses by 25–280 m today (docs/landing.md says what limits it).
 #[test]

@@ -78,11 +78,26 @@ pub fn campaign(
     dir: &Path,
     progress: bool,
 ) -> serde_json::Value {
+    campaign_from(sc, base_seed, 0, runs, jobs, dir, progress)
+}
+
+/// [`campaign`] of the runs `first_run .. first_run + runs` only (`--first-run`): the same
+/// draws as in the whole campaign.
+#[must_use]
+pub fn campaign_from(
+    sc: &LoadedScenario,
+    base_seed: u64,
+    first_run: u64,
+    runs: u64,
+    jobs: usize,
+    dir: &Path,
+    progress: bool,
+) -> serde_json::Value {
     let report = run_campaign(
         sc,
         &CampaignOptions {
             base_seed,
-            first_run: 0,
+            first_run,
             runs,
             shard: Shard { index: 0, count: 1 },
             jobs,

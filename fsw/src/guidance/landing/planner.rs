@@ -21,7 +21,10 @@
 //! * **Final**: χ frozen; the track χ + clamp(s·θ − atan(y/L_la), ±offset_max), y the
 //!   cross-track offset (right positive). The surplus e is burnt by weaving: θ =
 //!   acos(1 − e/A) shortens the along-line reach by e, the side s flipping at
-//!   |y| > `final_weave_half_width_m`. A homing vehicle too low for the detour via C
+//!   |y| > `final_weave_half_width_m`. Past T along the line with more than twice the
+//!   look-ahead of glide left (a final begun beside or beyond T, the pattern carried off by
+//!   a strong ground wind), the track is the bearing to T, weaving about it: the line's
+//!   intercept would lead away. A homing vehicle too low for the detour via C
 //!   (e − turn ≤ margin + |PC| + |CT| − |PT| on the straight-in line) goes straight in: χ =
 //!   the bearing to T.
 //! * **Retargeting**: when T is outside the footprint (outside final), the planner homes on
@@ -416,6 +419,12 @@ impl LandingPlanner {
                 let half_width = (0.1 * d).clamp(WEAVE_MIN_HALF_WIDTH_M, self.p.final_weave_half_width_m);
                 if self.weave_side * y > half_width {
                     self.weave_side = -self.weave_side;
+                }
+                // Past T along the line with a glide still ahead (a final entered beside or
+                // beyond the target, e.g. after the drift carried the pattern): the line's
+                // intercept would lead away from T, so home on T, weaving about the bearing.
+                if d < 0.0 && a > 2.0 * self.p.final_lookahead_m {
+                    return bearing(pos, self.target) + self.weave_side * theta;
                 }
                 // Towards T (the look-ahead at least L), weaving by θ about it.
                 let base = -libm::atanf(y / d.max(self.p.final_lookahead_m));
