@@ -28,15 +28,14 @@ fn perf(decay_per_km: f32, h: f32, v_h: f32, v_z: f32) -> fsw::guidance::landing
 }
 
 fn constant_wind(w: [f32; 2]) -> WindBelow {
-    WindBlend::new(&WindBlendParams {
-        residual_band_m: 2000.0,
-    })
-    .unwrap()
-    .step(&WindInput {
-        altitude_m: 0.0,
-        estimate_ne_mps: w,
-        profile_fit: NO_FIT,
-    })
+    WindBlend::new(&WindBlendParams::from_landing(&LandingParams::default()))
+        .unwrap()
+        .step(&WindInput {
+            altitude_m: 0.0,
+            estimate_ne_mps: w,
+            profile_fit: NO_FIT,
+            sink_rate_mps: 3.7,
+        })
 }
 
 #[test]
@@ -105,14 +104,12 @@ fn footprint_is_a_circle_shifted_by_the_drift() {
 #[test]
 fn the_blended_wind_equals_the_estimate_here_and_the_fit_below_the_band() {
     let fit = [25.0, 38.0, 11.0, 0.0];
-    let b = WindBlend::new(&WindBlendParams {
-        residual_band_m: 2000.0,
-    })
-    .unwrap();
+    let mut b = WindBlend::new(&WindBlendParams::from_landing(&LandingParams::default())).unwrap();
     let w = b.step(&WindInput {
         altitude_m: 5000.0,
         estimate_ne_mps: [3.0, 1.0],
         profile_fit: fit,
+        sink_rate_mps: 4.0,
     });
     assert!(w.has_fit);
     let here = w.at(5000.0);
@@ -120,6 +117,49 @@ fn the_blended_wind_equals_the_estimate_here_and_the_fit_below_the_band() {
     let low = w.at(2000.0);
     let fit_low = fsw::estimation::wind_prediction::logistic_wind_mps(25.0, 38.0, 11.0, 2000.0);
     assert!((low[0] - fit_low).abs() < 1e-5 && low[1].abs() < 1e-6, "{low:?}");
+}
+
+/// The residual's slow part follows a step of the estimate over its time constant; the
+/// rest, the gust, holds at the current altitude and decays as e^(−Δh/(V_z·T_vh)) below,
+/// while the slow part fades linearly over the band.
+#[test]
+fn a_gust_in_the_residual_decays_below_and_its_slow_part_fades_over_the_band() {
+    let p = LandingParams::default();
+    let fit = [25.0, 38.0, 11.0, 0.0];
+    let mut b = WindBlend::new(&WindBlendParams::from_landing(&p)).unwrap();
+    let (h0, v_z) = (5000.0, 4.0);
+    let w_fit = fsw::estimation::wind_prediction::logistic_wind_mps(25.0, 38.0, 11.0, h0);
+    let input = |est: [f32; 2]| WindInput {
+        altitude_m: h0,
+        estimate_ne_mps: est,
+        profile_fit: fit,
+        sink_rate_mps: v_z,
+    };
+    // A steady residual of +1 m/s North for long: all of it slow.
+    for _ in 0..2000 {
+        b.step(&input([w_fit + 1.0, 0.0]));
+    }
+    // Then a gust of +2 m/s East, one step.
+    let w = b.step(&input([w_fit + 1.0, 2.0]));
+    let here = w.at(h0);
+    assert!(
+        (here[0] - (w_fit + 1.0)).abs() < 1e-3 && (here[1] - 2.0).abs() < 0.05,
+        "{here:?}"
+    );
+    // One gust time constant of descent below: the gust at e^−1 (less the step's share
+    // taken by the slow part), the slow part at 1 − Δh/band.
+    let dh = v_z * p.wind_gust_time_constant_s;
+    let below = w.at(h0 - dh);
+    let k = p.replan_period_s / p.wind_residual_time_constant_s;
+    let gust = 2.0 * (1.0 - k);
+    let slow_e = 2.0 * k;
+    let f = 1.0 - dh / p.wind_residual_band_m;
+    let fit_below = fsw::estimation::wind_prediction::logistic_wind_mps(25.0, 38.0, 11.0, h0 - dh);
+    assert!((below[0] - (fit_below + f)).abs() < 1e-3, "{below:?}");
+    let expected_e = gust * (-1.0f32).exp() + slow_e * f;
+    assert!((below[1] - expected_e).abs() < 1e-3, "{below:?} vs {expected_e}");
+    // Below the band only the gust's tail is left: e^(−2000/(4·35.3)) ≈ 7e−7.
+    assert!(w.at(h0 - 2500.0)[1].abs() < 1e-3);
 }
 
 /// A point-mass glider: the glide model of the planner (ρ of the on-board model), the
@@ -248,6 +288,12 @@ fn check_landing(name: &str, wind: &dyn Fn(f32) -> [f32; 2], fit: [f32; 4], targ
         worst <= LandingParams::default().final_max_offset_deg + 5.0,
         "{name}: {worst}°"
     );
+    // The weave is unwound before the ground: over the last 30 s (300 ticks of 0.1 s, the
+    // weave's θ gone 60 s before touchdown) the track stays near the line.
+    let last = &on_final[on_final.len().saturating_sub(300)..];
+    let worst_last = last.iter().map(|a| a.abs()).fold(0.0, f32::max);
+    println!("{name}: last 30 s: worst {worst_last:.1}° from into-wind");
+    assert!(worst_last < 15.0, "{name}: {worst_last}° in the last 30 s");
 }
 
 #[test]

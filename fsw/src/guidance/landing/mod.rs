@@ -58,6 +58,13 @@ pub struct LandingParams {
     /// \[m\] altitude band over which the residual (estimate − profile fit) at the current
     /// altitude fades to zero. Default 2000, range (0, 1e5].
     pub wind_residual_band_m: f32,
+    /// \[s\] time constant of the wind residual's slow part ([`wind`]). Default 3000 (the
+    /// descent of ≈ 11 km: the slow part is the fit's lasting bias, not the gust), range
+    /// [0, 1e4] (0: the whole residual is held down the band, as before session 17).
+    pub wind_residual_time_constant_s: f32,
+    /// \[s\] correlation time of the gust split off the residual ([`wind`]). Default
+    /// 35.261 (T_vh, Table 12.1's lowest band), range (0, 1e4].
+    pub wind_gust_time_constant_s: f32,
     /// \[m\] final-approach length: the energy-management point lies this far from the
     /// target, downwind of it. Default 2000, range [100, 1e5].
     pub final_length_m: f32,
@@ -73,7 +80,8 @@ pub struct LandingParams {
     /// be made up. Default 0.1, range [0, 1].
     pub final_margin_fraction: f32,
     /// \[deg\] largest ground-track offset from the approach line on final (weave and
-    /// intercept). Default 60, range [0, 60].
+    /// intercept). Default 80 (at 60 the weave burnt at most a quarter of A, too little
+    /// for a final entered with a large surplus), range [0, 90].
     pub final_max_offset_deg: f32,
     /// \[m\] look-ahead L of the final's intercept angle −atan(y / L). Default 300, range
     /// (0, 1e6].
@@ -95,11 +103,13 @@ impl Default for LandingParams {
             turn_rate_ref_dps: 1.3,
             turn_rate_ref_altitude_m: 0.0,
             wind_residual_band_m: 2000.0,
+            wind_residual_time_constant_s: 3000.0,
+            wind_gust_time_constant_s: interfaces::thesis::GUST_HORIZONTAL_CORRELATION_TIME_S[4] as f32,
             final_length_m: 2000.0,
             pattern_radius_factor: 1.5,
             final_margin_m: 40.0,
             final_margin_fraction: 0.1,
-            final_max_offset_deg: 60.0,
+            final_max_offset_deg: 80.0,
             final_lookahead_m: 300.0,
             final_weave_half_width_m: 150.0,
             replan_period_s: 1.0,
@@ -164,8 +174,8 @@ impl LandingParams {
         check(
             "fsw.guidance.landing.final_max_offset_deg",
             v,
-            (0.0..=60.0).contains(&v),
-            "[0, 60]",
+            (0.0..=90.0).contains(&v),
+            "[0, 90]",
         )?;
         let v = self.final_lookahead_m;
         check(

@@ -21,7 +21,12 @@
 //! * **Final**: χ frozen; the track χ + clamp(s·θ − atan(y/L_la), ±offset_max), y the
 //!   cross-track offset (right positive). The surplus e is burnt by weaving: θ =
 //!   acos(1 − e/A) shortens the along-line reach by e, the side s flipping at
-//!   |y| > `final_weave_half_width_m`. Past T along the line with more than twice the
+//!   |y| > `final_weave_half_width_m`; the surplus is planned over A less the last
+//!   `TERMINAL_HOME_S` + θ/ω seconds, in which θ shrinks at half the turn rate to none (a
+//!   flip near the ground swings the track by V·(1 − cos θ)/ω beyond the half-width and
+//!   burns next to nothing). While still turning onto the line (the heading beyond the
+//!   largest offset) the weave keeps to the side the turn comes from, so that the turn is
+//!   the short way round. Past T along the line with more than twice the
 //!   look-ahead of glide left (a final begun beside or beyond T, the pattern carried off by
 //!   a strong ground wind), the track is the bearing to T, weaving about it: the line's
 //!   intercept would lead away. A homing vehicle too low for the detour via C
@@ -60,6 +65,8 @@ const TURN_LAG_S: f32 = 5.0;
 /// \[1\] gain of the weave's burn on final over 1 − cos θ = e/A: the weave turns through
 /// the line at the turn rate (≈ 90 s for ±60° low down) and burns about half as much there.
 const WEAVE_BURN_GAIN: f32 = 2.0;
+/// \[s\] time to go below which the final flies no weave, only towards the target.
+const TERMINAL_HOME_S: f32 = 60.0;
 /// \[m\] narrowest half-width of the weave on final (near the target).
 const WEAVE_MIN_HALF_WIDTH_M: f32 = 20.0;
 /// Prediction steps per tick.
@@ -182,8 +189,9 @@ impl LandingPlanner {
     }
 
     /// The state after `new`, with its (stateless) glide model and wind blend.
-    fn fresh(p: LandingParams, glide: Glide, mut trim: GlideTrim, blend: WindBlend) -> Self {
+    fn fresh(p: LandingParams, glide: Glide, mut trim: GlideTrim, mut blend: WindBlend) -> Self {
         trim.reset();
+        blend.reset();
         let target = [p.target_north_m, p.target_east_m];
         let job = Job {
             active: false,
@@ -363,6 +371,7 @@ impl LandingPlanner {
                     altitude_m: x.altitude_m,
                     estimate_ne_mps: x.wind_ne_mps,
                     profile_fit: x.wind_profile_fit,
+                    sink_rate_mps: glide.at(x.altitude_m).sink_rate_mps,
                 }),
                 air_m: 0.0,
                 drift_ne_m: [0.0; 2],
@@ -390,7 +399,7 @@ impl LandingPlanner {
     }
 
     /// \[rad\] the ground track of this tick's phase.
-    fn track_rad(&mut self, pos: [f32; 2]) -> f32 {
+    fn track_rad(&mut self, pos: [f32; 2], heading_rad: f32) -> f32 {
         match self.phase {
             LandingPhase::Homing => bearing(pos, self.aim),
             LandingPhase::EnergyManagement => {
@@ -413,18 +422,55 @@ impl LandingPlanner {
                 // θ burns e over the remaining air distance A flown at the offset, 1 − cos θ
                 // = e/A; the weave spends part of its time turning through the line, where it
                 // burns less, hence the gain.
-                let theta = libm::acosf((1.0 - WEAVE_BURN_GAIN * e.max(0.0) / a).clamp(libm::cosf(max), 1.0));
+                //
+                // The weave must be unwound before touchdown: a flip swings the track by
+                // V·(1 − cos θ)/ω beyond its half-width, and the last minute's weave burns
+                // next to nothing (docs/landing.md), so θ shrinks at half the turn rate to
+                // none `TERMINAL_HOME_S` before the ground. The surplus is burnt before: over
+                // A less the air distance of those last T_H + θ/ω seconds (the unwind, 2θ/ω
+                // long, burns about half).
+                let j = &self.plan.job;
+                let perf = j.glide.at(j.altitude_m);
+                let omega = perf.turn_rate_radps;
+                let t_go = self.plan.touchdown.time_to_go_s;
+                let burn =
+                    |a_m: f32| libm::acosf((1.0 - WEAVE_BURN_GAIN * e.max(0.0) / a_m).clamp(libm::cosf(max), 1.0));
+                let theta = if omega.is_finite() && omega > 0.0 && t_go.is_finite() {
+                    let v = perf.airspeed_horizontal_mps.max(0.0);
+                    let a_weave = |th: f32| (a - v * (TERMINAL_HOME_S + th / omega)).max(0.25 * a);
+                    let theta = burn(a_weave(burn(a)));
+                    theta.min((0.5 * omega * (t_go - TERMINAL_HOME_S)).max(0.0))
+                } else {
+                    burn(a)
+                };
                 // The weave narrows towards T (a tenth of the distance to go), so that it
                 // ends on the line.
                 let half_width = (0.1 * d).clamp(WEAVE_MIN_HALF_WIDTH_M, self.p.final_weave_half_width_m);
-                if self.weave_side * y > half_width {
-                    self.weave_side = -self.weave_side;
-                }
                 // Past T along the line with a glide still ahead (a final entered beside or
                 // beyond the target, e.g. after the drift carried the pattern): the line's
                 // intercept would lead away from T, so home on T, weaving about the bearing.
-                if d < 0.0 && a > 2.0 * self.p.final_lookahead_m {
-                    return bearing(pos, self.target) + self.weave_side * theta;
+                let past = d < 0.0 && a > 2.0 * self.p.final_lookahead_m;
+                let reference = if past { bearing(pos, self.target) } else { self.chi_rad };
+                // Still turning onto final (the heading beyond the largest offset): the weave
+                // keeps to the side the vehicle comes from, so that the turn is the short way
+                // round, as the pattern's exit planned it (an offset to the far side made a
+                // 130° turn one of 230° the other way); where that side leads away from the
+                // line beyond the half-width, no weave until the turn is done.
+                let off = wrap_pi(heading_rad - reference);
+                let mut theta = theta;
+                if off.abs() > max {
+                    let side = if off > 0.0 { 1.0 } else { -1.0 };
+                    if side * y > half_width {
+                        self.weave_side = -side;
+                        theta = 0.0;
+                    } else {
+                        self.weave_side = side;
+                    }
+                } else if self.weave_side * y > half_width {
+                    self.weave_side = -self.weave_side;
+                }
+                if past {
+                    return reference + self.weave_side * theta;
                 }
                 // Towards T (the look-ahead at least L), weaving by θ about it.
                 let base = -libm::atanf(y / d.max(self.p.final_lookahead_m));
@@ -463,7 +509,7 @@ impl LandingPlanner {
             {
                 self.phase = LandingPhase::EnergyManagement;
             }
-            let track = self.track_rad(pos);
+            let track = self.track_rad(pos, x.heading_rad);
             // Crab into the cross wind (as CrabLaw): heading = track − asin(w⊥ / V_h).
             let (s, c) = libm::sincosf(track);
             let w = x.wind_ne_mps;
