@@ -418,7 +418,25 @@ impl LandingPlanner {
                 let d = -(c * rel[0] + s * rel[1]);
                 let max = self.p.final_max_offset_deg.to_radians();
                 let a = self.plan.job.air_m.max(1.0);
-                let e = self.overshoot(self.chi_rad);
+                // The surplus of the path actually flown: towards T (the look-ahead
+                // intercept, next to the direct line while far), not along the line, so an
+                // excursion beside it costs its way back, A − |T − D − P| in the air frame
+                // (the along-line overshoot alone burnt that twice and undershot).
+                let e = {
+                    let e_line = self.overshoot(self.chi_rad);
+                    let d_air = a - e_line;
+                    let j = &self.plan.job;
+                    let q = [
+                        j.from_ne_m[0] + j.drift_ne_m[0] - self.target[0],
+                        j.from_ne_m[1] + j.drift_ne_m[1] - self.target[1],
+                    ];
+                    let y_air = -s * q[0] + c * q[1];
+                    if d_air > 0.0 {
+                        a - libm::hypotf(d_air, y_air)
+                    } else {
+                        e_line
+                    }
+                };
                 // θ burns e over the remaining air distance A flown at the offset, 1 − cos θ
                 // = e/A; the weave spends part of its time turning through the line, where it
                 // burns less, hence the gain.
@@ -443,6 +461,14 @@ impl LandingPlanner {
                 } else {
                     burn(a)
                 };
+                // The turn from θ back to the line carries the track V·(1 − cos θ)/ω
+                // farther out: the flip comes that much before the half-width, so that the
+                // weave's excursion is the half-width (at 80°, 230 m beyond it otherwise).
+                let swing_m = if omega.is_finite() && omega > 0.0 {
+                    perf.airspeed_horizontal_mps.max(0.0) * (1.0 - libm::cosf(theta)) / omega
+                } else {
+                    0.0
+                };
                 // The weave narrows towards T (a tenth of the distance to go), so that it
                 // ends on the line.
                 let half_width = (0.1 * d).clamp(WEAVE_MIN_HALF_WIDTH_M, self.p.final_weave_half_width_m);
@@ -466,7 +492,7 @@ impl LandingPlanner {
                     } else {
                         self.weave_side = side;
                     }
-                } else if self.weave_side * y > half_width {
+                } else if self.weave_side * y > (half_width - swing_m).max(0.0) {
                     self.weave_side = -self.weave_side;
                 }
                 if past {
