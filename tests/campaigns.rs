@@ -180,10 +180,10 @@ fn nine_dof_maneuver_over_100_runs_rises_and_recovers_against_its_straight_twin(
     assert!((r.after_real - 1.0).abs() < 0.02, "{r:?}");
 }
 
-/// Issue 20: 200 runs of `landing_site_dispersed`. The bounds are what the law holds today
-/// (session 14: 109 runs retargeted, at most 15 m from their chosen points; the 91 others
-/// CEP50 163 m, CEP90 615 m, P95 1158 m, 7 beyond 1 km); the issue's CEP50 ≤ 75 m, P95 ≤
-/// 300 m and "every run within 1 km or retargeted" are open (docs/landing.md).
+/// Issue 20: 200 runs of `landing_site_dispersed`. The bounds are what the law holds today,
+/// with room (session 17: 109 runs retargeted, at most 14 m from their chosen points; the
+/// 91 others all within 1 km, CEP50 ≈ 84 m, CEP90 ≈ 253 m, P95 ≈ 283 m, max 421 m); the
+/// issue's CEP50 ≤ 75 m is open (docs/landing.md).
 #[test]
 #[ignore = "200 whole descents, ≈ 12 min on 2 cores: make test-campaigns"]
 fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
@@ -202,9 +202,11 @@ fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
         get("runs_within_1km"),
     );
     assert_eq!(get("runs_with_miss"), 200.0);
-    // At least 95 % of the runs within 1 km or retargeted (today 195 of 200).
-    assert!(get("runs_within_1km") + get("runs_retargeted") >= 190.0);
+    // Every run within 1 km of the target or retargeted (its reason in telemetry).
+    assert!(get("runs_within_1km") + get("runs_retargeted") >= 200.0);
+    assert!(get("miss_max_m") < 1000.0);
     assert!(get("retargeted_miss_from_aim_max_m") < 200.0);
-    assert!(get("miss_cep50_m") < 300.0);
-    assert!(get("miss_cep90_m") < 1000.0);
+    assert!(get("miss_cep50_m") < 150.0);
+    assert!(get("miss_cep90_m") < 400.0);
+    assert!(get("miss_p95_m") < 450.0);
 }

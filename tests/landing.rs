@@ -2,7 +2,7 @@
 //! through the SIL, their miss distances, and a 20-run `landing_site_dispersed` campaign
 //! (the 200-run one is in `tests/campaigns.rs`, `make test-campaigns`).
 //!
-//! The bounds here are what the law holds today (session 14, docs/landing.md), with room
+//! The bounds here are what the law holds today (session 17, docs/landing.md), with room
 //! for the run-to-run spread; the issue's own bounds (every `landing_site` seed < 50 m,
 //! CEP50 ≤ 75 m) are in the `#[ignore]`d tests at the end, open until the law meets them.
 
@@ -65,7 +65,8 @@ fn landing_site_seeds_0_to_5_land_near_the_target_into_the_wind() {
     }
     let mean = sum / runs.len() as f64;
     println!("mean miss {mean:.1} m");
-    assert!(mean < 200.0, "mean miss {mean} m");
+    // Today 98 m (33, 9, 302, 117, 52, 74 m).
+    assert!(mean < 150.0, "mean miss {mean} m");
 }
 
 #[test]
@@ -150,11 +151,12 @@ fn a_20_run_dispersed_campaign_lands_within_1_km_or_retargets() {
     // Every run within 1 km of the target (the miss statistics are over the runs not
     // retargeted), or retargeted and landed at its chosen point.
     assert!(within >= n - retargeted, "{within} within 1 km");
-    assert!(get("miss_max_m") < 1000.0);
+    // Today: 8 flown to the target, CEP50 ≈ 129 m, max 214 m.
+    assert!(get("miss_max_m") < 500.0);
     if retargeted > 0.0 {
         assert!(get("retargeted_miss_from_aim_max_m") < 200.0);
     }
-    assert!(get("miss_cep50_m") < 300.0);
+    assert!(get("miss_cep50_m") < 200.0);
 }
 
 /// Runs 40 and 264 of `landing_site_dispersed` (base seed 0) enter their final beside and
@@ -176,9 +178,9 @@ fn a_final_entered_past_the_target_turns_back_to_it() {
 }
 
 /// The issue's bound for `landing_site` (issue 20): every seed 0–5 within 50 m. Open: the
-/// law misses by 25–280 m today (docs/landing.md says what limits it).
+/// law misses by 9–302 m today (docs/landing.md says what limits it).
 #[test]
-#[ignore = "open (issue 20): every landing_site seed within 50 m; today 25-280 m"]
+#[ignore = "open (issue 20): every landing_site seed within 50 m; today 9-302 m (seeds 0-5)"]
 fn landing_site_seeds_0_to_5_land_within_50_m() {
     for s in fly_seeds("landing_site", &[0, 1, 2, 3, 4, 5]) {
         assert!(miss(&s) < 50.0, "seed {}: miss {} m", s.seed, miss(&s));
