@@ -247,15 +247,21 @@ impl LandingPlanner {
         self.phase
     }
 
-    /// \[m\] along-line overshoot e = A + (P + D − T)·û of a straight glide on `chi` (plan).
-    fn overshoot(&self, chi: f32) -> f32 {
+    /// \[m\] [North, East] end of the plan's glide against the target, P + D − T (the air
+    /// path ends at P + A·û, so the glide reaches T when this plus A·û is zero).
+    fn glide_end_from_target(&self) -> [f32; 2] {
         let j = &self.plan.job;
-        let (s, c) = libm::sincosf(chi);
-        let q = [
+        [
             j.from_ne_m[0] + j.drift_ne_m[0] - self.target[0],
             j.from_ne_m[1] + j.drift_ne_m[1] - self.target[1],
-        ];
-        j.air_m + q[0] * c + q[1] * s
+        ]
+    }
+
+    /// \[m\] along-line overshoot e = A + (P + D − T)·û of a straight glide on `chi` (plan).
+    fn overshoot(&self, chi: f32) -> f32 {
+        let (s, c) = libm::sincosf(chi);
+        let q = self.glide_end_from_target();
+        self.plan.job.air_m + q[0] * c + q[1] * s
     }
 
     /// \[m\] reach surplus of the direct path from the plan's state: a turn at the radius R
@@ -423,16 +429,11 @@ impl LandingPlanner {
                 // excursion beside it costs its way back, A − |T − D − P| in the air frame
                 // (the along-line overshoot alone burnt that twice and undershot).
                 let e = {
-                    let e_line = self.overshoot(self.chi_rad);
+                    let q = self.glide_end_from_target();
+                    let e_line = self.plan.job.air_m + q[0] * c + q[1] * s;
                     let d_air = a - e_line;
-                    let j = &self.plan.job;
-                    let q = [
-                        j.from_ne_m[0] + j.drift_ne_m[0] - self.target[0],
-                        j.from_ne_m[1] + j.drift_ne_m[1] - self.target[1],
-                    ];
-                    let y_air = -s * q[0] + c * q[1];
                     if d_air > 0.0 {
-                        a - libm::hypotf(d_air, y_air)
+                        a - libm::hypotf(d_air, -s * q[0] + c * q[1])
                     } else {
                         e_line
                     }
@@ -450,11 +451,12 @@ impl LandingPlanner {
                 let j = &self.plan.job;
                 let perf = j.glide.at(j.altitude_m);
                 let omega = perf.turn_rate_radps;
+                let turning = omega.is_finite() && omega > 0.0;
+                let v = perf.airspeed_horizontal_mps.max(0.0);
                 let t_go = self.plan.touchdown.time_to_go_s;
                 let burn =
                     |a_m: f32| libm::acosf((1.0 - WEAVE_BURN_GAIN * e.max(0.0) / a_m).clamp(libm::cosf(max), 1.0));
-                let theta = if omega.is_finite() && omega > 0.0 && t_go.is_finite() {
-                    let v = perf.airspeed_horizontal_mps.max(0.0);
+                let theta = if turning && t_go.is_finite() {
                     let a_weave = |th: f32| (a - v * (TERMINAL_HOME_S + th / omega)).max(0.25 * a);
                     let theta = burn(a_weave(burn(a)));
                     theta.min((0.5 * omega * (t_go - TERMINAL_HOME_S)).max(0.0))
@@ -464,8 +466,8 @@ impl LandingPlanner {
                 // The turn from θ back to the line carries the track V·(1 − cos θ)/ω
                 // farther out: the flip comes that much before the half-width, so that the
                 // weave's excursion is the half-width (at 80°, 230 m beyond it otherwise).
-                let swing_m = if omega.is_finite() && omega > 0.0 {
-                    perf.airspeed_horizontal_mps.max(0.0) * (1.0 - libm::cosf(theta)) / omega
+                let swing_m = if turning {
+                    v * (1.0 - libm::cosf(theta)) / omega
                 } else {
                     0.0
                 };
