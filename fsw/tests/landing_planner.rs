@@ -33,6 +33,7 @@ fn constant_wind(w: [f32; 2]) -> WindBelow {
         .step(&WindInput {
             altitude_m: 0.0,
             estimate_ne_mps: w,
+            estimate_down_mps: 0.0,
             profile_fit: NO_FIT,
             sink_rate_mps: 3.7,
         })
@@ -75,6 +76,74 @@ fn still_air_touchdown_is_glide_ratio_times_height_and_wind_adds_wind_times_time
     assert!((t.touchdown_ne_m[1] + 1000.0).abs() < 0.5);
 }
 
+/// A vertical gust estimated now decays over the glide with T_vz (eq. 12.22): a downdraft
+/// of 1 m/s at 600 m shortens the time to go, and the air distance with it, by what the
+/// integral ∫ dh / (V_z + g·e^(−(h₀−h)/(V_z·T_vz))) gives (≈ g·T_vz of extra descent).
+#[test]
+fn a_vertical_gust_shortens_or_stretches_the_glide_as_it_decays() {
+    let (h0, v_h, v_z) = (600.0_f32, 6.0_f32, 3.0_f32);
+    let g = perf(0.0, h0, v_h, v_z);
+    let p = LandingParams::default();
+    let below = |down: f32| {
+        WindBlend::new(&WindBlendParams::from_landing(&p))
+            .unwrap()
+            .step(&WindInput {
+                altitude_m: h0,
+                estimate_ne_mps: [0.0, 0.0],
+                estimate_down_mps: down,
+                profile_fit: NO_FIT,
+                sink_rate_mps: v_z,
+            })
+    };
+    let exact = |down: f64| {
+        let n = 200_000;
+        let dh = f64::from(h0) / f64::from(n);
+        let tv = f64::from(p.wind_vertical_gust_time_constant_s);
+        (0..n)
+            .map(|i| {
+                let fallen = (f64::from(i) + 0.5) * dh;
+                let sink = f64::from(v_z) + down * (-fallen / (f64::from(v_z) * tv)).exp();
+                dh / sink.max(0.5 * f64::from(v_z))
+            })
+            .sum::<f64>()
+    };
+    let calm = predict_touchdown(&g, &below(0.0), [0.0, 0.0], h0, 0.0);
+    assert!((calm.time_to_go_s - 200.0).abs() < 0.01, "{calm:?}");
+    let down = predict_touchdown(&g, &below(1.0), [0.0, 0.0], h0, 0.0);
+    let t_exact = exact(1.0);
+    assert!(
+        (f64::from(down.time_to_go_s) - t_exact).abs() < 0.1,
+        "{down:?} vs {t_exact}"
+    );
+    // (the 32-step midpoint rule within 0.1 s of the integral) ≈ g·T_vz = 22.7 m of extra
+    // descent, 7 s and 40 m of air distance less.
+    let lost_m = calm.air_distance_m - down.air_distance_m;
+    assert!((35.0..45.0).contains(&lost_m), "{lost_m}");
+    let up = predict_touchdown(&g, &below(-1.0), [0.0, 0.0], h0, 0.0);
+    assert!((f64::from(up.time_to_go_s) - exact(-1.0)).abs() < 0.1, "{up:?}");
+    assert!(
+        up.air_distance_m - calm.air_distance_m > lost_m,
+        "an updraft stretches more than a downdraft shortens"
+    );
+    // Not predicted with T_vz = 0, nor without a finite estimate.
+    let off = LandingParams {
+        wind_vertical_gust_time_constant_s: 0.0,
+        ..p
+    };
+    let w = WindBlend::new(&WindBlendParams::from_landing(&off))
+        .unwrap()
+        .step(&WindInput {
+            altitude_m: h0,
+            estimate_ne_mps: [0.0, 0.0],
+            estimate_down_mps: 1.0,
+            profile_fit: NO_FIT,
+            sink_rate_mps: v_z,
+        });
+    assert_eq!(w.down_at(h0), 0.0);
+    assert_eq!(below(f32::NAN).down_at(h0), 0.0);
+    assert_eq!(below(1.0).down_at(h0), 1.0);
+}
+
 #[test]
 fn footprint_is_a_circle_shifted_by_the_drift() {
     let g = perf(0.0, 3000.0, 6.0, 3.0);
@@ -108,6 +177,7 @@ fn the_blended_wind_equals_the_estimate_here_and_the_fit_below_the_band() {
     let w = b.step(&WindInput {
         altitude_m: 5000.0,
         estimate_ne_mps: [3.0, 1.0],
+        estimate_down_mps: 0.0,
         profile_fit: fit,
         sink_rate_mps: 4.0,
     });
@@ -132,6 +202,7 @@ fn a_gust_in_the_residual_decays_below_and_its_slow_part_fades_over_the_band() {
     let input = |est: [f32; 2]| WindInput {
         altitude_m: h0,
         estimate_ne_mps: est,
+        estimate_down_mps: 0.0,
         profile_fit: fit,
         sink_rate_mps: v_z,
     };
@@ -202,6 +273,7 @@ fn fly(
             sink_rate_mps: g.sink_rate_mps,
             density_scale: 1.0,
             wind_ne_mps: w,
+            wind_down_mps: 0.0,
             wind_profile_fit: fit,
         });
         let rate = (out.heading_cmd_rad - s.psi).clamp(-g.turn_rate_radps, g.turn_rate_radps);
@@ -347,6 +419,7 @@ fn reset_mid_run_gives_the_first_step_again() {
         sink_rate_mps: 3.8,
         density_scale: 1.0,
         wind_ne_mps: [0.0, 0.0],
+        wind_down_mps: 0.0,
         wind_profile_fit: NO_FIT,
     };
     let first = pl.step(&x);

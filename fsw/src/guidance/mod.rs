@@ -150,13 +150,14 @@ impl Guidance {
     ) -> PlannerInput {
         let v = crate::math::rotation_g_to_body(&state.euler_canopy_rad).transpose()
             * nalgebra::Vector3::from(state.air_velocity_canopy_body_mps);
-        let (wind_ne_mps, wind_profile_fit, density_scale) = match atmosphere {
+        let (wind_ne_mps, wind_down_mps, wind_profile_fit, density_scale) = match atmosphere {
             Some(a) => (
                 [a.wind_filtered_ned_mps[0], a.wind_filtered_ned_mps[1]],
+                a.wind_filtered_ned_mps[2],
                 a.wind_profile_fit,
                 a.density_est_kg_m3 / self.ndi.model().density(state.altitude_m),
             ),
-            None => ([f32::NAN; 2], [f32::NAN; 4], f32::NAN),
+            None => ([f32::NAN; 2], f32::NAN, [f32::NAN; 4], f32::NAN),
         };
         PlannerInput {
             time_s,
@@ -169,6 +170,7 @@ impl Guidance {
             sink_rate_mps: v.z,
             density_scale,
             wind_ne_mps,
+            wind_down_mps,
             wind_profile_fit,
         }
     }

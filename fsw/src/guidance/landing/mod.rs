@@ -65,6 +65,11 @@ pub struct LandingParams {
     /// \[s\] correlation time of the gust split off the residual ([`wind`]). Default
     /// 35.261 (T_vh, Table 12.1's lowest band), range (0, 1e4].
     pub wind_gust_time_constant_s: f32,
+    /// \[s\] correlation time of the vertical gust ([`wind`]): the vertical wind estimated
+    /// now decays over the glide as eq. 12.22's Gauss–Markov process and shortens (down) or
+    /// stretches (up) the time to the ground. Default 22.651 (T_vz, Table 12.1's lowest
+    /// band), range [0, 1e4] (0: the vertical wind is not predicted).
+    pub wind_vertical_gust_time_constant_s: f32,
     /// \[m\] final-approach length: the energy-management point lies this far from the
     /// target, downwind of it. Default 2000, range [100, 1e5].
     pub final_length_m: f32,
@@ -105,6 +110,7 @@ impl Default for LandingParams {
             wind_residual_band_m: 2000.0,
             wind_residual_time_constant_s: 3000.0,
             wind_gust_time_constant_s: interfaces::thesis::GUST_HORIZONTAL_CORRELATION_TIME_S[4] as f32,
+            wind_vertical_gust_time_constant_s: interfaces::thesis::GUST_VERTICAL_CORRELATION_TIME_S[4] as f32,
             final_length_m: 2000.0,
             pattern_radius_factor: 1.5,
             final_margin_m: 40.0,

@@ -104,6 +104,8 @@ pub struct PlannerInput {
     pub density_scale: f32,
     /// \[m/s\] [North, East] wind estimate here.
     pub wind_ne_mps: [f32; 2],
+    /// \[m/s\] vertical wind estimate here, positive down (NaN: none).
+    pub wind_down_mps: f32,
     /// Profile fit [a1, a2, a3, θ] of 13.33 (NaN: none), see [`WindInput`].
     pub wind_profile_fit: [f32; 4],
 }
@@ -376,6 +378,7 @@ impl LandingPlanner {
                 wind: self.blend.step(&WindInput {
                     altitude_m: x.altitude_m,
                     estimate_ne_mps: x.wind_ne_mps,
+                    estimate_down_mps: x.wind_down_mps,
                     profile_fit: x.wind_profile_fit,
                     sink_rate_mps: glide.at(x.altitude_m).sink_rate_mps,
                 }),

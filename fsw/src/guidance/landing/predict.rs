@@ -41,7 +41,10 @@ pub(crate) fn glide_step(
     let dh = altitude_m / PREDICTION_STEPS as f32;
     let h_mid = altitude_m - (i as f32 + 0.5) * dh;
     let g = glide.at(h_mid);
-    let dt = dh / g.sink_rate_mps;
+    // The sink over the ground: through the air plus the vertical gust (down positive),
+    // at least half the air's (a strong updraft does not stop the descent in the model).
+    let sink = (g.sink_rate_mps + wind.down_at(h_mid)).max(0.5 * g.sink_rate_mps);
+    let dt = dh / sink;
     let w = wind.at(h_mid);
     (g.airspeed_horizontal_mps * dt, [w[0] * dt, w[1] * dt], dt)
 }

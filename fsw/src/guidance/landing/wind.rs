@@ -34,6 +34,9 @@ pub struct WindBlendParams {
     /// \[s\] correlation time of the gust (`wind_gust_time_constant_s`). Default 35.261,
     /// T_vh of Table 12.1's lowest band, range (0, 1e4].
     pub gust_time_constant_s: f32,
+    /// \[s\] correlation time of the vertical gust (`wind_vertical_gust_time_constant_s`).
+    /// Default 22.651, T_vz of Table 12.1's lowest band, range [0, 1e4] (0: not predicted).
+    pub vertical_gust_time_constant_s: f32,
     /// \[s\] period of the steps (the replanning period).
     pub period_s: f32,
 }
@@ -46,6 +49,7 @@ impl WindBlendParams {
             residual_band_m: p.wind_residual_band_m,
             residual_time_constant_s: p.wind_residual_time_constant_s,
             gust_time_constant_s: p.wind_gust_time_constant_s,
+            vertical_gust_time_constant_s: p.wind_vertical_gust_time_constant_s,
             period_s: p.replan_period_s,
         }
     }
@@ -72,6 +76,13 @@ impl WindBlendParams {
             v,
             v > 0.0 && v <= 1e4,
             "(0, 1e4]",
+        )?;
+        let v = self.vertical_gust_time_constant_s;
+        check(
+            "fsw.guidance.landing.wind_vertical_gust_time_constant_s",
+            v,
+            (0.0..=1e4).contains(&v),
+            "[0, 1e4]",
         )
     }
 }
@@ -83,6 +94,9 @@ pub struct WindInput {
     pub altitude_m: f32,
     /// \[m/s\] [North, East] wind estimate at `altitude_m` (NaN: unknown, taken as calm).
     pub estimate_ne_mps: [f32; 2],
+    /// \[m/s\] vertical wind estimate at `altitude_m`, positive down (NaN: unknown, taken
+    /// as none).
+    pub estimate_down_mps: f32,
     /// [a1 \[m/s\], a2 \[km\], a3 \[km\], direction blown towards \[rad\]], as
     /// `interfaces::AtmosphereTelemetry::wind_profile_fit`; NaN (or a3 ≤ 0): no fit.
     pub profile_fit: [f32; 4],
@@ -110,6 +124,11 @@ pub struct WindBelow {
     gust_decay_per_m: f32,
     /// \[m\] fading band.
     band_m: f32,
+    /// \[m/s\] vertical wind at `altitude_m`, positive down (the gust: Titan's mean
+    /// vertical wind is taken as none).
+    down_mps: f32,
+    /// \[1/m\] its decay per metre of descent, 1/(V_z·T_vz) (0: not predicted).
+    down_decay_per_m: f32,
 }
 
 impl WindBelow {
@@ -123,7 +142,20 @@ impl WindBelow {
         gust_ne_mps: [0.0; 2],
         gust_decay_per_m: 0.0,
         band_m: 1.0,
+        down_mps: 0.0,
+        down_decay_per_m: 0.0,
     };
+
+    /// \[m/s\] vertical wind at `altitude_m` (positive down): the estimate at the plan's
+    /// altitude decaying with the time to descend, g_z·e^(−Δt/T_vz).
+    #[must_use]
+    pub fn down_at(&self, altitude_m: f32) -> f32 {
+        if self.down_decay_per_m > 0.0 {
+            self.down_mps * libm::expf(-(self.altitude_m - altitude_m).abs() * self.down_decay_per_m)
+        } else {
+            0.0
+        }
+    }
 
     /// \[m/s\] [North, East] wind at `altitude_m`.
     #[must_use]
@@ -184,18 +216,30 @@ impl WindBlend {
         } else {
             [0.0; 2]
         };
+        let p = &self.params;
+        let v_z = input.sink_rate_mps;
+        let (down_mps, down_decay_per_m) = if input.estimate_down_mps.is_finite()
+            && v_z.is_finite()
+            && v_z > 0.0
+            && p.vertical_gust_time_constant_s > 0.0
+        {
+            (input.estimate_down_mps, 1.0 / (v_z * p.vertical_gust_time_constant_s))
+        } else {
+            (0.0, 0.0)
+        };
         let [a1, a2, a3, th] = input.profile_fit;
         let w0 = logistic_wind_mps(a1, a2, a3, input.altitude_m);
         if !(w0.is_finite() && th.is_finite()) {
             return WindBelow {
                 residual_ne_mps: est,
+                altitude_m: input.altitude_m,
+                down_mps,
+                down_decay_per_m,
                 ..WindBelow::CALM
             };
         }
         let (s, c) = libm::sincosf(th);
         let r = [est[0] - w0 * c, est[1] - w0 * s];
-        let p = &self.params;
-        let v_z = input.sink_rate_mps;
         let split = p.residual_time_constant_s > 0.0 && v_z.is_finite() && v_z > 0.0;
         if !split || !self.slow_ne_mps.iter().all(|v| v.is_finite()) {
             self.slow_ne_mps = r;
@@ -220,6 +264,8 @@ impl WindBlend {
                 0.0
             },
             band_m: p.residual_band_m,
+            down_mps,
+            down_decay_per_m,
         }
     }
 }
