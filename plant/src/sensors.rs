@@ -92,6 +92,41 @@ struct Seq {
     wheels: u32,
 }
 
+/// The navigation fix's horizontal bias: a constant drawn from the seed (σ =
+/// `nav_fix_bias_sigma_m` per axis) plus a random walk (`nav_fix_bias_walk_m_per_sqrt_s`),
+/// on its own random stream so that the other sensors' noise is the same with and without it.
+#[derive(Debug, Clone)]
+struct FixBias {
+    enabled: bool,
+    /// \[m\] [North, East] bias now.
+    ne_m: [f64; 2],
+    rng: ChaCha8Rng,
+}
+
+impl FixBias {
+    fn new(params: &SensorParams, mut rng: ChaCha8Rng) -> Self {
+        let enabled = !params.perfect_sensors
+            && (params.nav_fix_bias_sigma_m > 0.0 || params.nav_fix_bias_walk_m_per_sqrt_s > 0.0);
+        let ne_m = if enabled {
+            let s = params.nav_fix_bias_sigma_m;
+            [s * normal(&mut rng), s * normal(&mut rng)]
+        } else {
+            [0.0; 2]
+        };
+        Self { enabled, ne_m, rng }
+    }
+
+    /// One fix period of `dt_s`: the walk's step, then the bias.
+    fn step(&mut self, params: &SensorParams, dt_s: f64) -> [f64; 2] {
+        let q = params.nav_fix_bias_walk_m_per_sqrt_s * dt_s.sqrt();
+        if q > 0.0 {
+            self.ne_m[0] += q * normal(&mut self.rng);
+            self.ne_m[1] += q * normal(&mut self.rng);
+        }
+        self.ne_m
+    }
+}
+
 /// All plant sensors.
 #[derive(Debug, Clone)]
 pub struct Sensors {
@@ -100,6 +135,7 @@ pub struct Sensors {
     attitude_rng: ChaCha8Rng,
     nav_rng: ChaCha8Rng,
     air_rng: ChaCha8Rng,
+    fix_bias: FixBias,
     seq: Seq,
     /// \[s\] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
     gyro_period_s: f64,
@@ -115,9 +151,17 @@ impl Sensors {
             attitude_rng: rng_for(seed, RngStream::Attitude),
             nav_rng: rng_for(seed, RngStream::NavFix),
             air_rng: rng_for(seed, RngStream::AirData),
+            fix_bias: FixBias::new(params, rng_for(seed, RngStream::NavFixBias)),
             seq: Seq::default(),
             gyro_period_s: 1.0 / f64::from(GYRO_RATE_HZ),
         }
+    }
+
+    /// \[m\] [North, East] bias of the navigation fix now (truth; zero unless
+    /// `nav_fix_bias_sigma_m` or `nav_fix_bias_walk_m_per_sqrt_s` is set).
+    #[must_use]
+    pub fn fix_bias_ne_m(&self) -> [f64; 2] {
+        self.fix_bias.ne_m
     }
 
     /// Sample the payload gyro at `rate_hz` instead of `GYRO_RATE_HZ`: the fast attitude
@@ -192,7 +236,12 @@ impl Sensors {
                 (p.nav_position_sigma_m, p.nav_velocity_sigma_mps)
             };
             let rng = &mut self.nav_rng;
-            let pos = noisy3(rng, s.position_ned_m, sp);
+            let mut pos = noisy3(rng, s.position_ned_m, sp);
+            if !perfect && self.fix_bias.enabled {
+                let b = self.fix_bias.step(p, 1.0 / f64::from(NAV_FIX_RATE_HZ));
+                pos.x += b[0];
+                pos.y += b[1];
+            }
             let vel = noisy3(rng, plant.ground_velocity_ned_mps(), sv);
             // The position error moves latitude/longitude consistently.
             let r = plant.model().params().environment.planet_radius_m + s.altitude_m();
@@ -318,5 +367,54 @@ mod tests {
         assert!((sigma / expected - 1.0).abs() < 0.02, "σ {sigma} vs {expected}");
         // Bias random walk after n steps: σ_u·√(n·Δt) ≈ 2e-9 rad/s, tiny vs the 4.8e-6 start.
         assert!((g.bias_radps().z - b0).abs() < 1e-7);
+    }
+
+    /// The fix bias of issue 21: over 2000 seeds its draw has the configured σ per axis and
+    /// no mean; the walk spreads as q·√t; zero σ and zero walk leave it off.
+    #[test]
+    fn fix_bias_is_drawn_with_its_sigma_and_walks_as_sqrt_t() {
+        let p = SensorParams {
+            nav_fix_bias_sigma_m: 300.0,
+            ..SensorParams::default()
+        };
+        let n = 2000;
+        let (mut sum, mut sum2) = ([0.0f64; 2], [0.0f64; 2]);
+        for seed in 0..n {
+            let b = FixBias::new(&p, rng_for(seed, RngStream::NavFixBias)).ne_m;
+            for i in 0..2 {
+                sum[i] += b[i];
+                sum2[i] += b[i] * b[i];
+            }
+        }
+        for i in 0..2 {
+            let mean = sum[i] / n as f64;
+            let sd = (sum2[i] / n as f64 - mean * mean).sqrt();
+            // σ/√n = 6.7 m for the mean, ≈ 1.6 % for the σ (3 σ bounds).
+            assert!(mean.abs() < 20.0, "axis {i} mean {mean}");
+            assert!((sd / 300.0 - 1.0).abs() < 0.05, "axis {i} σ {sd}");
+        }
+        let w = SensorParams {
+            nav_fix_bias_walk_m_per_sqrt_s: 0.5,
+            ..SensorParams::default()
+        };
+        // 200 seeds, 1000 s at 10 Hz: the spread is 0.5·√1000 = 15.8 m per axis.
+        let mut sq = 0.0;
+        for seed in 0..200 {
+            let mut b = FixBias::new(&w, rng_for(seed, RngStream::NavFixBias));
+            assert!(b.enabled && b.ne_m == [0.0; 2]);
+            for _ in 0..10_000 {
+                b.step(&w, 0.1);
+            }
+            sq += b.ne_m[0] * b.ne_m[0] + b.ne_m[1] * b.ne_m[1];
+        }
+        let rms = (sq / 400.0).sqrt();
+        assert!((rms / (0.5 * 1000f64.sqrt()) - 1.0).abs() < 0.12, "walk rms {rms}");
+        let off = FixBias::new(&SensorParams::default(), rng_for(1, RngStream::NavFixBias));
+        assert!(!off.enabled && off.ne_m == [0.0; 2]);
+        let perfect = SensorParams {
+            perfect_sensors: true,
+            ..p
+        };
+        assert!(!FixBias::new(&perfect, rng_for(1, RngStream::NavFixBias)).enabled);
     }
 }

@@ -228,6 +228,7 @@ impl FlightFold {
             payload_rate_max_mradps: rate,
             control_torque_max_nm: torque,
             nav_position_error_max_m: nav_p,
+            fix_bias_true_m: fin.nav_fix_bias_ne_m[0].hypot(fin.nav_fix_bias_ne_m[1]),
             nav_velocity_error_max_mps: nav_v,
             nav_heading_error_max_deg: nav_h,
             nav_nees_mean: nees_mean,

@@ -12,6 +12,14 @@ pub struct SensorParams {
     pub perfect_sensors: bool,
     /// \[m\] navigation-fix position noise σ per axis. Default 1.0 (thesis gives none; see docs/navigation.md).
     pub nav_position_sigma_m: f64,
+    /// \[m\] 1 σ per horizontal axis (North, East) of the navigation fix's constant bias: the
+    /// release state known from orbit determination and dead reckoning, not from satellites
+    /// (Titan has none; issue 21). Drawn once per run from the seed (its own random stream).
+    /// Default 0 (the ideal fix of the thesis scenarios), range [0, 1e5].
+    pub nav_fix_bias_sigma_m: f64,
+    /// [m/√s] random-walk density of the fix bias per horizontal axis: the bias wanders by
+    /// this·√t (1 σ) over t seconds. Default 0, range [0, 100].
+    pub nav_fix_bias_walk_m_per_sqrt_s: f64,
     /// [m/s] navigation-fix ground-velocity noise σ per axis (Table 13.1). Default 0.1.
     pub nav_velocity_sigma_mps: f64,
     /// [m/s] airspeed noise σ_Va (Table 13.1). Default 0.2.
@@ -37,6 +45,8 @@ impl Default for SensorParams {
         Self {
             perfect_sensors: false,
             nav_position_sigma_m: 1.0,
+            nav_fix_bias_sigma_m: 0.0,
+            nav_fix_bias_walk_m_per_sqrt_s: 0.0,
             nav_velocity_sigma_mps: thesis::GROUND_VELOCITY_SIGMA_MPS,
             airspeed_sigma_mps: thesis::AIRSPEED_SIGMA_MPS,
             air_angle_sigma_deg: thesis::ORIENTATION_SIGMA_DEG,

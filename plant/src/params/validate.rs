@@ -317,6 +317,18 @@ impl PlantParams {
         ] {
             check(k, v, (0.0..=1000.0).contains(&v), "[0, 1000]")?;
         }
+        check(
+            "plant.sensors.nav_fix_bias_sigma_m",
+            s.nav_fix_bias_sigma_m,
+            (0.0..=1e5).contains(&s.nav_fix_bias_sigma_m),
+            "[0, 1e5]",
+        )?;
+        check(
+            "plant.sensors.nav_fix_bias_walk_m_per_sqrt_s",
+            s.nav_fix_bias_walk_m_per_sqrt_s,
+            (0.0..=100.0).contains(&s.nav_fix_bias_walk_m_per_sqrt_s),
+            "[0, 100]",
+        )?;
         let aa = &self.attitude_actuator;
         check(
             "plant.attitude_actuator.wheel_inertia_kg_m2",

@@ -18,6 +18,8 @@ pub enum RngStream {
     NavFix = 4,
     /// Air data.
     AirData = 5,
+    /// Navigation-fix bias (its draw and its random walk).
+    NavFixBias = 6,
 }
 
 /// A ChaCha8 generator for `stream` of run `seed`.

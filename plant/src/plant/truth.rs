@@ -91,6 +91,11 @@ pub struct Truth {
     /// zero in logs written before it existed.
     #[serde(default)]
     pub omega_payload_body_peak_dps: [f64; 3],
+    /// \[m\] [North, East] bias of the navigation fix (the sensors', issue 21: the fix
+    /// reports the position plus this plus its noise); zero for the ideal fix and in logs
+    /// written before it existed.
+    #[serde(default)]
+    pub nav_fix_bias_ne_m: [f64; 2],
 }
 
 impl Plant {
@@ -136,6 +141,8 @@ impl Plant {
             wheel_momentum_nms: self.wheel_momentum_nms(),
             wheel_speed_radps: self.wheel_speed_radps(),
             omega_payload_body_peak_dps: deg(&self.payload_rate_peak_radps),
+            // The sensors' (the runner sets it from `Sensors::fix_bias_ne_m`).
+            nav_fix_bias_ne_m: [0.0; 2],
         }
     }
 }

@@ -106,6 +106,10 @@ impl PlantSide {
         }
         self.schedule
             .plant_messages(&mut self.sensors, &self.plant, self.tick, self.sub, &mut self.msgs);
+        if self.sub == 0 {
+            // The plant's truth lacks what only the sensors know: the fix's bias of this tick.
+            self.truth.nav_fix_bias_ne_m = self.sensors.fix_bias_ne_m();
+        }
         for m in &self.msgs {
             self.recorder.bus(m);
             self.fold.bus(m);
@@ -225,7 +229,10 @@ impl PlantSide {
 
     pub(super) fn finish(mut self) -> PlantEnd {
         let end = EndRecord {
-            final_truth: self.plant.truth(),
+            final_truth: Truth {
+                nav_fix_bias_ne_m: self.sensors.fix_bias_ne_m(),
+                ..self.plant.truth()
+            },
             touchdown: self.plant.touchdown().map(TouchdownRecord::new),
         };
         // The end record (final state, touchdown), so the log ends where the flight ended.

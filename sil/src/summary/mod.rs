@@ -109,6 +109,9 @@ pub struct Summary {
     pub control_torque_max_nm: f64,
     /// \[m\] largest |position error| of the on-board estimate of C.
     pub nav_position_error_max_m: Option<f64>,
+    /// \[m\] horizontal bias of the navigation fix at the end of the flight (truth; 0 for
+    /// the ideal fix, issue 21).
+    pub fix_bias_true_m: f64,
     /// [m/s] largest |ground-velocity error| of the on-board estimate.
     pub nav_velocity_error_max_mps: Option<f64>,
     /// \[deg\] largest |canopy heading error| of the on-board estimate.
