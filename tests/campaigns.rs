@@ -181,9 +181,10 @@ fn nine_dof_maneuver_over_100_runs_rises_and_recovers_against_its_straight_twin(
 }
 
 /// Issue 20: 200 runs of `landing_site_dispersed`. The bounds are what the law holds today,
-/// with room (session 17: 109 runs retargeted, at most 14 m from their chosen points; the
-/// 91 others all within 1 km, CEP50 ≈ 84 m, CEP90 ≈ 253 m, P95 ≈ 283 m, max 421 m); the
-/// issue's CEP50 ≤ 75 m is open (docs/landing.md).
+/// with little room (session 18: 109 runs retargeted, at most 14 m from their chosen points;
+/// the 91 others all within 1 km, CEP50 ≈ 76 m, CEP90 ≈ 224 m, P95 ≈ 286 m, max 345 m); the
+/// P95 ≤ 300 m is the issue's, its CEP50 ≤ 75 m is open (docs/landing.md: the gusts of the
+/// last 270 s; without them the law's CEP50 is 27 m).
 #[test]
 #[ignore = "200 whole descents, ≈ 12 min on 2 cores: make test-campaigns"]
 fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
@@ -206,7 +207,8 @@ fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
     assert!(get("runs_within_1km") + get("runs_retargeted") >= 200.0);
     assert!(get("miss_max_m") < 1000.0);
     assert!(get("retargeted_miss_from_aim_max_m") < 200.0);
-    assert!(get("miss_cep50_m") < 150.0);
-    assert!(get("miss_cep90_m") < 400.0);
-    assert!(get("miss_p95_m") < 450.0);
+    assert!(get("miss_max_m") < 400.0);
+    assert!(get("miss_cep50_m") < 80.0);
+    assert!(get("miss_cep90_m") < 250.0);
+    assert!(get("miss_p95_m") <= 300.0);
 }

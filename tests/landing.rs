@@ -151,12 +151,12 @@ fn a_20_run_dispersed_campaign_lands_within_1_km_or_retargets() {
     // Every run within 1 km of the target (the miss statistics are over the runs not
     // retargeted), or retargeted and landed at its chosen point.
     assert!(within >= n - retargeted, "{within} within 1 km");
-    // Today: 8 flown to the target, CEP50 ≈ 129 m, max 214 m.
-    assert!(get("miss_max_m") < 500.0);
+    // Today: 8 flown to the target, CEP50 ≈ 132 m, max 218 m.
+    assert!(get("miss_max_m") < 300.0);
     if retargeted > 0.0 {
         assert!(get("retargeted_miss_from_aim_max_m") < 200.0);
     }
-    assert!(get("miss_cep50_m") < 200.0);
+    assert!(get("miss_cep50_m") < 160.0);
 }
 
 /// Runs 40 and 264 of `landing_site_dispersed` (base seed 0) enter their final beside and
