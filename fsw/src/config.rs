@@ -37,6 +37,9 @@ pub struct FswConfig {
     pub density: DensityEkfParams,
     /// Payload attitude law (thesis 12.55–12.56); off by default.
     pub attitude: AttitudeLawParams,
+    /// The fix-bias filter on the payload camera's target observations (issue 21); off by
+    /// default.
+    pub camera_nav: crate::nav::camera::CameraNavParams,
 }
 
 impl Default for FswConfig {
@@ -51,6 +54,7 @@ impl Default for FswConfig {
             wind_prediction: WindPredictorParams::default(),
             density: DensityEkfParams::default(),
             attitude: AttitudeLawParams::default(),
+            camera_nav: crate::nav::camera::CameraNavParams::default(),
         }
     }
 }
@@ -101,6 +105,23 @@ impl FswConfig {
         self.wind_prediction.validate()?;
         self.density.validate()?;
         self.attitude.validate()?;
+        self.camera_nav.validate()?;
+        if self.camera_nav.enabled {
+            check(
+                "fsw.camera_nav.enabled",
+                1.0,
+                self.guidance.mode == crate::guidance::GuidanceMode::LandingSite,
+                "0 (false) unless fsw.guidance.mode = \"landing_site\" (the landmarks are about the landing target)",
+            )?;
+        }
+        if self.attitude.point_at_target {
+            check(
+                "fsw.attitude.point_at_target",
+                1.0,
+                self.guidance.mode == crate::guidance::GuidanceMode::LandingSite,
+                "0 (false) unless fsw.guidance.mode = \"landing_site\" (the target is the landing target)",
+            )?;
+        }
         Ok(())
     }
 

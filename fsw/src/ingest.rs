@@ -1,7 +1,18 @@
 //! Assembling one tick's inputs from decoded bus messages.
 
 use crate::math::all_finite;
-use interfaces::{AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TickSync, WheelTelemetry};
+use interfaces::{
+    AirData, AttitudeSample, BusMessage, GyroSample, MotorTelemetry, NavFix, TargetObservation, TickSync,
+    WheelTelemetry, MAX_LANDMARKS,
+};
+
+/// \[µs\] Oldest target observation taken, by the time of its capture before the tick it
+/// arrives in (the camera's latency is at most 10 s, `[plant.target_camera] latency_s`).
+pub const TARGET_OBSERVATION_MAX_AGE_US: u64 = 10_000_000;
+
+/// \[px\] Largest pixel coordinate of a sound target observation (the largest image the
+/// camera may have, 65536 pixels a side).
+pub const TARGET_OBSERVATION_MAX_PIXEL: f32 = 65_536.0;
 
 /// Message counters carried into telemetry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -29,6 +40,9 @@ pub struct FswInputs {
     pub motor: Option<MotorTelemetry>,
     /// Reaction-wheel telemetry.
     pub wheels: Option<WheelTelemetry>,
+    /// The payload camera's observation of the landing target (captured before this tick
+    /// by the camera's latency; the fix-bias filter's input).
+    pub target_observation: Option<TargetObservation>,
     /// Tick boundary (time of this step).
     pub tick: TickSync,
     /// Counters since start.
@@ -44,6 +58,7 @@ struct LastTimes {
     air_data: Option<u64>,
     motor: Option<u64>,
     wheels: Option<u64>,
+    target_observation: Option<u64>,
 }
 
 /// `true` when `time_us` is newer than the stream's last accepted sample (or the first),
@@ -56,17 +71,58 @@ fn in_order(last: &mut Option<u64>, time_us: u64) -> bool {
     newer
 }
 
+/// Whether a target observation is sound: valid; at most [`MAX_LANDMARKS`] detections,
+/// `in_view` exactly when there is one; the first `detection_count` entries valid, with
+/// distinct landmark indices below [`MAX_LANDMARKS`] and finite pixels in
+/// [0, [`TARGET_OBSERVATION_MAX_PIXEL`]], the others not; quality in [0, 1] and a finite,
+/// non-negative σ.
+#[must_use]
+pub fn target_observation_is_sound(o: &TargetObservation) -> bool {
+    let count = usize::from(o.detection_count);
+    let mut seen = [false; MAX_LANDMARKS];
+    let detections_ok = o.detections.iter().enumerate().all(|(i, d)| {
+        if i >= count {
+            return !d.valid;
+        }
+        let pixel_ok = |p: f32| (0.0..=TARGET_OBSERVATION_MAX_PIXEL).contains(&p);
+        let fresh = match seen.get_mut(usize::from(d.landmark)) {
+            Some(s) if !*s => {
+                *s = true;
+                true
+            }
+            _ => false,
+        };
+        d.valid && fresh && pixel_ok(d.u_px) && pixel_ok(d.v_px)
+    });
+    o.valid
+        && count <= MAX_LANDMARKS
+        && o.in_view == (count > 0)
+        && detections_ok
+        && (0.0..=1.0).contains(&o.quality)
+        && o.pixel_sigma_px.is_finite()
+        && o.pixel_sigma_px >= 0.0
+}
+
 /// Collects messages until a [`TickSync`] closes the tick.
 ///
 /// A sample is taken when it is marked valid, every field is finite and its time of
 /// validity is newer than that of the last sample taken from its stream; otherwise it is
 /// rejected (counted): a repeated or out-of-order sample never reaches the filters. The
 /// tick boundary itself is always taken: its time is the runner's clock.
+///
+/// A target observation is time-stamped at its capture, before the tick it arrives in:
+/// a sound one ([`target_observation_is_sound`]) is held until the tick boundary, then
+/// taken if its capture time is not after the tick, at most
+/// [`TARGET_OBSERVATION_MAX_AGE_US`] before it, and newer than the last one taken;
+/// otherwise rejected. A second, newer one in the same tick supersedes the held one (which
+/// counts as taken, like any sample overwritten within a tick).
 #[derive(Debug, Clone, Default)]
 pub struct InputAssembler {
     pending: FswInputs,
     counters: IngestCounters,
     last: LastTimes,
+    /// The target observation of this tick, judged at the tick boundary.
+    held_observation: Option<TargetObservation>,
 }
 
 impl InputAssembler {
@@ -144,15 +200,38 @@ impl InputAssembler {
                 self.pending.wheels = Some(*m);
                 true
             }
+            BusMessage::TargetObservation(m) if target_observation_is_sound(m) => match self.held_observation {
+                Some(held) if m.header.time_us <= held.header.time_us => false,
+                Some(_) => {
+                    self.held_observation = Some(*m);
+                    true
+                }
+                None => {
+                    self.held_observation = Some(*m);
+                    return None;
+                }
+            },
             BusMessage::Tick(t) => {
+                if let Some(o) = self.held_observation.take() {
+                    let (captured, now) = (o.header.time_us, t.header.time_us);
+                    if captured <= now
+                        && now - captured <= TARGET_OBSERVATION_MAX_AGE_US
+                        && in_order(&mut self.last.target_observation, captured)
+                    {
+                        self.pending.target_observation = Some(o);
+                        self.counters.accepted = self.counters.accepted.wrapping_add(1);
+                    } else {
+                        self.counters.rejected = self.counters.rejected.wrapping_add(1);
+                    }
+                }
                 self.counters.accepted = self.counters.accepted.wrapping_add(1);
                 let mut done = core::mem::take(&mut self.pending);
                 done.tick = *t;
                 done.counters = self.counters;
                 return Some(done);
             }
-            // Invalid samples, non-finite values, repeated or out-of-order times, and fsw →
-            // plant messages arriving at the fsw.
+            // Invalid samples, non-finite values, repeated or out-of-order times, unsound
+            // target observations, and fsw → plant messages arriving at the fsw.
             _ => false,
         };
         if ok {

@@ -11,7 +11,8 @@
 //! states what its first step does.
 //!
 //! [`Fsw`] holds them and [`Fsw::step`] is one tick as the data flows: ingest (the
-//! [`InputAssembler`] has made the [`FswInputs`]) → navigate → estimate the atmosphere →
+//! [`InputAssembler`] has made the [`FswInputs`]; the payload camera's target observations
+//! go to the fix-bias filter, [`nav::camera`]) → navigate → estimate the atmosphere →
 //! guide → shape and control → point the payload → publish ([`FswOutputs`]). It is pure and
 //! deterministic — the same inputs and state give the same outputs on every target — and
 //! takes its time from the [`interfaces::TickSync`] in the inputs, never from a clock.
@@ -40,12 +41,12 @@ pub use config::{ConfigError, FswConfig, ValidConfig};
 pub use ingest::{FswInputs, InputAssembler};
 
 use interfaces::{
-    ActuatorCommand, AtmosphereTelemetry, BusMessage, FswMode, FswTelemetry, Header, LandingTelemetry, NavTelemetry,
-    PayloadTorqueCommand,
+    ActuatorCommand, AtmosphereTelemetry, BusMessage, CameraNavTelemetry, FswMode, FswTelemetry, Header,
+    LandingTelemetry, NavTelemetry, PayloadTorqueCommand, TargetObservation,
 };
 
 /// Most messages the fsw sends in one tick ([`FswOutputs::bus_messages`]).
-pub const MAX_BUS_MESSAGES_PER_TICK: usize = 6;
+pub const MAX_BUS_MESSAGES_PER_TICK: usize = 7;
 
 /// Everything the fsw emits in one tick. On an attitude sub-tick of the fast payload loop
 /// only `payload_torque` is new; the other fields repeat the last fsw tick's.
@@ -64,6 +65,9 @@ pub struct FswOutputs {
     /// Landing-planner state of this tick (mode `landing_site`; otherwise, or before the
     /// planner has run, the last one with this tick's header).
     pub landing: LandingTelemetry,
+    /// What the fix-bias filter made of the target observation taken this tick (`None`
+    /// on ticks without one, or with `[fsw.camera_nav]` off).
+    pub camera_nav: Option<CameraNavTelemetry>,
 }
 
 impl FswOutputs {
@@ -71,7 +75,8 @@ impl FswOutputs {
     /// the telemetry and the payload torque every tick; the navigation and atmosphere
     /// telemetry on the ticks due at `NAV_TELEMETRY_RATE_HZ` / `ATMOSPHERE_TELEMETRY_RATE_HZ`
     /// (by the tick's time), and in mode `landing_site` the landing telemetry at
-    /// `LANDING_TELEMETRY_RATE_HZ`; on an attitude sub-tick (a time between fsw ticks) the
+    /// `LANDING_TELEMETRY_RATE_HZ`, and the fix-bias filter's update on a tick that took a
+    /// target observation; on an attitude sub-tick (a time between fsw ticks) the
     /// payload torque alone. Every runner (SIL, PIL firmware) sends exactly these.
     #[must_use]
     pub fn bus_messages(&self) -> [Option<BusMessage>; MAX_BUS_MESSAGES_PER_TICK] {
@@ -82,6 +87,7 @@ impl FswOutputs {
         if !is_due(sub_tick_us, FSW_RATE_HZ) {
             return [
                 Some(BusMessage::PayloadTorque(self.payload_torque)),
+                None,
                 None,
                 None,
                 None,
@@ -98,6 +104,7 @@ impl FswOutputs {
             is_due(time_us, ATMOSPHERE_TELEMETRY_RATE_HZ).then_some(BusMessage::Atmosphere(self.atmosphere)),
             (self.telemetry.mode == FswMode::LandingSite && is_due(time_us, LANDING_TELEMETRY_RATE_HZ))
                 .then_some(BusMessage::Landing(self.landing)),
+            self.camera_nav.map(BusMessage::CameraNav),
         ]
     }
 }
@@ -111,12 +118,22 @@ pub struct Fsw {
     shaper: control::CommandShaper,
     motors: control::MotorLoops,
     attitude: attitude::AttitudeLaw,
+    /// The fix-bias filter on the camera's target observations (`[fsw.camera_nav]`).
+    camera_nav: nav::camera::FixBiasFilter,
     mode: FswMode,
     seq: u32,
     /// The last fsw tick's outputs (repeated, not sent, on attitude sub-ticks).
     last: FswOutputs,
     /// \[m\] r_CP of the on-board geometry, canopy body axes (eq. 9.1).
     r_cp_canopy_body_m: nalgebra::Vector3<f32>,
+    /// The latest target observation taken (fused by `camera_nav` when it is enabled).
+    target_observation: Option<TargetObservation>,
+    /// Target observations taken since start.
+    target_observations: u32,
+    /// \[rad\] the payload yaw the attitude law points the camera with
+    /// (`[fsw.attitude] point_at_target`: the bearing to the landing target, held near it);
+    /// `None` without pointing or before the first navigation estimate.
+    pointing_psi_rad: Option<f32>,
 }
 
 impl Fsw {
@@ -145,10 +162,33 @@ impl Fsw {
             shaper: control::CommandShaper::from_checked(&config.motors),
             motors: control::MotorLoops::from_checked(&config.motors),
             attitude: attitude::AttitudeLaw::from_checked(&config.attitude),
+            camera_nav: nav::camera::FixBiasFilter::from_checked(
+                &config.camera_nav,
+                [
+                    config.guidance.landing.target_north_m,
+                    config.guidance.landing.target_east_m,
+                ],
+            ),
             mode: FswMode::Init,
             seq: 0,
             last: FswOutputs::default(),
+            target_observation: None,
+            target_observations: 0,
+            pointing_psi_rad: None,
         }
+    }
+
+    /// The latest observation of the landing target by the payload camera that ingest took
+    /// (`None` before the first). The fix-bias filter fuses it when `[fsw.camera_nav]` is enabled.
+    #[must_use]
+    pub fn target_observation(&self) -> Option<&TargetObservation> {
+        self.target_observation.as_ref()
+    }
+
+    /// Target observations taken since start (sound and fresh: [`ingest`]).
+    #[must_use]
+    pub fn target_observations(&self) -> u32 {
+        self.target_observations
     }
 
     /// Back to the state right after [`Fsw::new`] (the configuration is kept).
@@ -159,9 +199,13 @@ impl Fsw {
         self.shaper.reset();
         self.motors.reset();
         self.attitude.reset();
+        self.camera_nav.reset();
         self.mode = FswMode::Init;
         self.seq = 0;
         self.last = FswOutputs::default();
+        self.target_observation = None;
+        self.target_observations = 0;
+        self.pointing_psi_rad = None;
     }
 
     /// The header of the next message set (sequence number, time of validity).
@@ -178,6 +222,10 @@ impl Fsw {
     /// First step: the navigation state is whatever the inputs carry (NaN where nothing
     /// has arrived yet) and the mode leaves `Init` once a valid navigation fix has been seen.
     pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
+        if let Some(o) = inputs.target_observation {
+            self.target_observation = Some(o);
+            self.target_observations = self.target_observations.wrapping_add(1);
+        }
         let time_us = inputs.tick.header.time_us;
         if !interfaces::rates::is_due(time_us, interfaces::rates::FSW_RATE_HZ) {
             return self.attitude_sub_tick(inputs);
@@ -191,6 +239,19 @@ impl Fsw {
             self.mode = self.guidance.params().mode.fsw_mode();
         }
         let header = self.next_header(time_us);
+
+        // The fix's bias from the camera (`[fsw.camera_nav]`): this tick's state kept for
+        // the observations captured now, the observation taken this tick fused. Guidance
+        // and pointing use the position relative to the target, p̂ − b̂.
+        self.camera_nav
+            .record(time_us, nav.estimate.position_ned_m, nav.payload.euler_rad);
+        let camera_nav = inputs
+            .target_observation
+            .as_ref()
+            .and_then(|o| self.camera_nav.update(header, o));
+        let bias_ne_m = self.camera_nav.bias_ne_m();
+        let e = &nav.estimate;
+        let position_ne_m = [e.position_ned_m[0] - bias_ne_m[0], e.position_ned_m[1] - bias_ne_m[1]];
 
         // Estimate the atmosphere. The lever arm only where the wind is computed (a fix
         // with air data, 10 Hz).
@@ -215,7 +276,7 @@ impl Fsw {
                 dt_s,
                 state: nav.model_state.as_ref(),
                 track: nav.has_fix.then_some(guidance::TrackState {
-                    position_ne_m: [e.position_ned_m[0], e.position_ned_m[1]],
+                    position_ne_m,
                     velocity_ne_mps: [e.velocity_ned_mps[0], e.velocity_ned_mps[1]],
                 }),
                 atmosphere: Some(&atmosphere),
@@ -232,7 +293,18 @@ impl Fsw {
             pulley_angle_rad: nav.pulley_angles_rad,
         });
 
-        // Point the payload.
+        // Point the payload (at the landing target with `point_at_target`, from the
+        // estimated position).
+        let params = self.attitude.params();
+        if params.point_at_target && nav.has_fix {
+            let landing = &self.guidance.params().landing;
+            self.pointing_psi_rad = attitude::bearing_to_target_rad(
+                position_ne_m,
+                [landing.target_north_m, landing.target_east_m],
+                params.pointing_hold_radius_m,
+                self.pointing_psi_rad,
+            );
+        }
         let payload_torque = self.payload_torque(header, &nav.payload);
 
         // Publish.
@@ -272,6 +344,7 @@ impl Fsw {
                 },
                 |l| l.telemetry(header),
             ),
+            camera_nav,
         };
         self.last
     }
@@ -316,11 +389,12 @@ impl Fsw {
     /// The payload attitude law's torque for this tick, as a bus message (invalid, no
     /// torque, when the law is off or the payload attitude is not known yet).
     fn payload_torque(&self, header: Header, payload: &nav::PayloadAttitudeEstimate) -> PayloadTorqueCommand {
-        let out = self.attitude.step(payload);
+        let out = self.attitude.step(payload, self.pointing_psi_rad);
         PayloadTorqueCommand {
             header,
             torque_payload_body_nm: out.torque_payload_body_nm,
             saturated: out.saturated,
+            psi_desired_rad: out.psi_desired_rad,
             valid: out.valid,
         }
     }

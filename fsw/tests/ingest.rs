@@ -148,3 +148,114 @@ fn the_frame_loop_steps_once_per_tick_whatever_the_chunking_and_counts_bad_frame
     assert_eq!(direct.len(), replies[0].len());
     assert_eq!(direct[..first_tick], replies[0][..first_tick]);
 }
+
+fn observation(time_us: u64, u_px: f32) -> interfaces::TargetObservation {
+    let mut o = interfaces::TargetObservation {
+        header: Header { seq: 0, time_us },
+        in_view: true,
+        detection_count: 1,
+        quality: 0.9,
+        pixel_sigma_px: 1.0,
+        valid: true,
+        ..interfaces::TargetObservation::default()
+    };
+    o.detections[0] = interfaces::LandmarkDetection {
+        landmark: 0,
+        u_px,
+        v_px: 500.0,
+        valid: true,
+    };
+    o
+}
+
+type Step = (Option<interfaces::TargetObservation>, fsw::ingest::IngestCounters, u32);
+
+fn step_with(a: &mut InputAssembler, fsw: &mut Fsw, msgs: &[interfaces::TargetObservation], now_us: u64) -> Step {
+    for m in msgs {
+        assert!(a.push(&BusMessage::TargetObservation(*m)).is_none());
+    }
+    let inputs = a.push(&tick(now_us, now_us / 10_000)).expect("tick");
+    fsw.step(&inputs);
+    (inputs.target_observation, inputs.counters, fsw.target_observations())
+}
+
+/// Target observations, stamped with their capture time: a sound one is taken at the tick
+/// it arrives in, up to 10 s old; one from the future, too old, repeated, or malformed is
+/// rejected and counted, never reaches the inputs; the fsw keeps the latest and counts them.
+#[test]
+fn target_observations_are_checked_kept_and_counted() {
+    use interfaces::TargetObservation;
+    let mut a = InputAssembler::new();
+    let mut fsw = Fsw::new(&FswConfig::default()).expect("fsw");
+    // Captured 0.2 s before the tick: taken.
+    let (o, c, n) = step_with(&mut a, &mut fsw, &[observation(300_000, 512.0)], 500_000);
+    assert_eq!(o.map(|o| o.detections[0].u_px), Some(512.0));
+    assert_eq!((c.accepted, c.rejected, n), (2, 0, 1));
+    // Not in view is a sound observation too.
+    let not_in_view = TargetObservation {
+        header: Header {
+            seq: 1,
+            time_us: 800_000,
+        },
+        pixel_sigma_px: 1.0,
+        valid: true,
+        ..TargetObservation::default()
+    };
+    let (o, c, n) = step_with(&mut a, &mut fsw, &[not_in_view], 1_000_000);
+    assert!(o.is_some_and(|o| !o.in_view));
+    assert_eq!((c.accepted, c.rejected, n), (4, 0, 2));
+    // Malformed, each rejected at once; the latest sound one stays the fsw's.
+    let good = observation(1_300_000, 100.0);
+    let mut bad = Vec::new();
+    let breaks: [fn(&mut TargetObservation); 10] = [
+        |o| o.valid = false,
+        |o| o.in_view = false,
+        |o| o.detection_count = 5,
+        |o| o.detection_count = 2,
+        |o| o.detections[0].u_px = f32::NAN,
+        |o| o.detections[0].v_px = -1.0,
+        |o| o.detections[0].landmark = 4,
+        |o| o.detections[1].valid = true,
+        |o| o.quality = 1.5,
+        |o| o.pixel_sigma_px = f32::INFINITY,
+    ];
+    for f in breaks {
+        let mut o = good;
+        f(&mut o);
+        assert!(!fsw::ingest::target_observation_is_sound(&o), "{o:?}");
+        bad.push(o);
+    }
+    // Two detections of the same landmark.
+    let mut twice = good;
+    twice.detection_count = 2;
+    twice.detections[1] = twice.detections[0];
+    bad.push(twice);
+    assert!(fsw::ingest::target_observation_is_sound(&good));
+    let (o, c, n) = step_with(&mut a, &mut fsw, &bad, 1_500_000);
+    assert!(o.is_none());
+    assert_eq!((c.accepted, c.rejected, n), (5, 11, 2));
+    assert_eq!(fsw.target_observation().map(|o| o.header.time_us), Some(800_000));
+    // From the future, or more than 10 s old: rejected at the tick.
+    let (o, c, _) = step_with(&mut a, &mut fsw, &[observation(2_100_000, 1.0)], 2_000_000);
+    assert!(o.is_none() && c.rejected == 12, "{c:?}");
+    let (o, c, _) = step_with(&mut a, &mut fsw, &[observation(1_900_000, 1.0)], 11_910_000);
+    assert!(o.is_none() && c.rejected == 13, "{c:?}");
+    // Exactly 10 s old: taken; the same capture time again: rejected.
+    let (o, _, n) = step_with(&mut a, &mut fsw, &[observation(1_920_000, 2.0)], 11_920_000);
+    assert!(o.is_some() && n == 3);
+    let (o, c, _) = step_with(&mut a, &mut fsw, &[observation(1_920_000, 3.0)], 11_930_000);
+    assert!(o.is_none() && c.rejected == 14, "{c:?}");
+    // Two in one tick: the newer is taken (the older counts as taken); an older third is
+    // rejected.
+    let three = [
+        observation(12_100_000, 4.0),
+        observation(12_200_000, 5.0),
+        observation(12_150_000, 6.0),
+    ];
+    let (o, c, n) = step_with(&mut a, &mut fsw, &three, 12_300_000);
+    assert_eq!(o.map(|o| o.detections[0].u_px), Some(5.0));
+    assert_eq!((c.rejected, n), (15, 4));
+    assert_eq!(fsw.target_observation().map(|o| o.detections[0].u_px), Some(5.0));
+    fsw.reset();
+    assert!(fsw.target_observation().is_none() && fsw.target_observations() == 0);
+}

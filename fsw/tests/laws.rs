@@ -304,10 +304,10 @@ fn attitude_law_takes_the_chosen_rate_less_the_bias() {
     .expect("valid");
     let est = payload(Some(at_rest), [0.01, 0.0, 0.0], [0.02, 0.0, 0.0], [0.005, 0.0, 0.0]);
     // τ = −K_d·(ω − b): filtered 0.01 − 0.005, raw gyro 0.02 − 0.005.
-    let t = filtered.step(&est);
+    let t = filtered.step(&est, None);
     assert!(t.valid);
     assert!((t.torque_payload_body_nm[0] - -450.0 * 0.005).abs() < 1e-4, "{:?}", t);
-    let t = gyro.step(&est);
+    let t = gyro.step(&est, None);
     assert!((t.torque_payload_body_nm[0] - -450.0 * 0.015).abs() < 1e-4, "{:?}", t);
 }
 
@@ -315,13 +315,13 @@ fn attitude_law_takes_the_chosen_rate_less_the_bias() {
 fn attitude_law_is_invalid_before_the_estimate_or_when_off() {
     let p = AttitudeLawParams::discrete_ideal_torque();
     let law = AttitudeLaw::new(&p).expect("valid");
-    let t = law.step(&payload(None, [0.0; 3], [0.0; 3], [0.0; 3]));
+    let t = law.step(&payload(None, [0.0; 3], [0.0; 3], [0.0; 3]), None);
     assert!(!t.valid && t.torque_payload_body_nm == [0.0; 3]);
     let off = AttitudeLaw::new(&AttitudeLawParams {
         actuator: AttitudeActuator::None,
         ..p
     })
     .expect("valid");
-    let t = off.step(&payload(Some([0.2, 0.1, 0.3]), [0.1; 3], [0.1; 3], [0.0; 3]));
+    let t = off.step(&payload(Some([0.2, 0.1, 0.3]), [0.1; 3], [0.1; 3], [0.0; 3]), None);
     assert!(!t.valid && t.torque_payload_body_nm == [0.0; 3]);
 }

@@ -247,3 +247,23 @@ fn heading_command_follows_the_latest_started_step() {
     assert_eq!(heading_command_rad(&p, 300.0), Some(core::f32::consts::PI));
     assert_eq!(heading_command_rad(&p, 2500.0), Some(0.0));
 }
+
+/// Pointing the camera at the landing target needs the landing target: refused outside
+/// guidance mode `landing_site`, taken in it.
+#[test]
+fn pointing_at_the_target_needs_the_landing_mode() {
+    let attitude = fsw::attitude::AttitudeLawParams {
+        point_at_target: true,
+        ..fsw::attitude::AttitudeLawParams::thesis_reaction_wheels()
+    };
+    let mut config = FswConfig {
+        attitude,
+        ..FswConfig::default()
+    };
+    let err = Fsw::new(&config).unwrap_err();
+    assert_eq!(err.key, "fsw.attitude.point_at_target");
+    assert!(err.to_string().contains("landing_site"), "{err}");
+    config.guidance.mode = fsw::guidance::GuidanceMode::LandingSite;
+    config.guidance.landing.target_north_m = 1000.0;
+    assert!(Fsw::new(&config).is_ok());
+}

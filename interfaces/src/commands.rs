@@ -32,6 +32,10 @@ pub struct PayloadTorqueCommand {
     pub torque_payload_body_nm: [f32; 3],
     /// The law limited the demand to its torque bound this tick.
     pub saturated: bool,
+    /// \[rad\] the yaw ψ_d the torque was computed for (telemetry: `[fsw.attitude]
+    /// psi_desired_rad`, or the bearing to the landing target with `point_at_target`).
+    /// The plant ignores it.
+    pub psi_desired_rad: f32,
     /// Command is usable; an invalid command (law off, attitude unknown) makes the plant
     /// apply no control torque.
     pub valid: bool,

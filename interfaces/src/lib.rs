@@ -18,6 +18,7 @@
 #![no_std]
 #![warn(missing_docs)]
 
+pub mod camera;
 pub mod commands;
 pub mod messages;
 pub mod nav;
@@ -27,6 +28,7 @@ pub mod telemetry;
 pub mod thesis;
 pub mod wire;
 
+pub use camera::{CameraNavTelemetry, LandmarkDetection, TargetObservation, MAX_LANDMARKS};
 pub use commands::{ActuatorCommand, PayloadTorqueCommand};
 pub use messages::{BusMessage, Header, TickSync, Topic};
 pub use nav::{AirData, NavFix};
@@ -37,4 +39,4 @@ pub use telemetry::{
 
 /// Version of the message schema. Bump on any change of a message's fields or order;
 /// it is written into every log so a replay can refuse a log it cannot decode.
-pub const SCHEMA_VERSION: u32 = 6;
+pub const SCHEMA_VERSION: u32 = 7;

@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, FswTelemetry, GyroSample, LandingTelemetry,
-    MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, WheelTelemetry,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, CameraNavTelemetry, FswTelemetry, GyroSample,
+    LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, TargetObservation, WheelTelemetry,
 };
 
 /// Header carried by every message.
@@ -64,6 +64,10 @@ pub enum BusMessage {
     Atmosphere(AtmosphereTelemetry),
     /// fsw → ground: landing-planner telemetry (mode `landing_site`).
     Landing(LandingTelemetry),
+    /// plant → fsw: payload camera's observation of the landing target.
+    TargetObservation(TargetObservation),
+    /// fsw → ground: the fix-bias filter's update on a target observation.
+    CameraNav(CameraNavTelemetry),
 }
 
 /// Topic of a message: its stable name in logs and its direction.
@@ -95,11 +99,16 @@ pub enum Topic {
     Atmosphere,
     /// `/fsw/landing`
     Landing,
+    /// `/plant/target_observation` (last, so that the index of every other topic in
+    /// [`Topic::ALL`], which logs record, stays)
+    TargetObservation,
+    /// `/fsw/camera_nav`
+    CameraNav,
 }
 
 impl Topic {
     /// All topics, in a fixed order.
-    pub const ALL: [Topic; 13] = [
+    pub const ALL: [Topic; 15] = [
         Topic::Gyro,
         Topic::Attitude,
         Topic::NavFix,
@@ -113,6 +122,8 @@ impl Topic {
         Topic::Nav,
         Topic::Atmosphere,
         Topic::Landing,
+        Topic::TargetObservation,
+        Topic::CameraNav,
     ];
 
     /// Stable log channel name.
@@ -132,6 +143,8 @@ impl Topic {
             Topic::Nav => "/fsw/nav",
             Topic::Atmosphere => "/fsw/atmosphere",
             Topic::Landing => "/fsw/landing",
+            Topic::TargetObservation => "/plant/target_observation",
+            Topic::CameraNav => "/fsw/camera_nav",
         }
     }
 
@@ -141,7 +154,13 @@ impl Topic {
     pub const fn from_fsw(self) -> bool {
         matches!(
             self,
-            Topic::Actuator | Topic::Telemetry | Topic::PayloadTorque | Topic::Nav | Topic::Atmosphere | Topic::Landing
+            Topic::Actuator
+                | Topic::Telemetry
+                | Topic::PayloadTorque
+                | Topic::Nav
+                | Topic::Atmosphere
+                | Topic::Landing
+                | Topic::CameraNav
         )
     }
 
@@ -162,6 +181,8 @@ impl Topic {
             Topic::Nav => "interfaces::NavTelemetry",
             Topic::Atmosphere => "interfaces::AtmosphereTelemetry",
             Topic::Landing => "interfaces::LandingTelemetry",
+            Topic::TargetObservation => "interfaces::TargetObservation",
+            Topic::CameraNav => "interfaces::CameraNavTelemetry",
         }
     }
 }
@@ -184,6 +205,8 @@ impl BusMessage {
             BusMessage::Nav(_) => Topic::Nav,
             BusMessage::Atmosphere(_) => Topic::Atmosphere,
             BusMessage::Landing(_) => Topic::Landing,
+            BusMessage::TargetObservation(_) => Topic::TargetObservation,
+            BusMessage::CameraNav(_) => Topic::CameraNav,
         }
     }
 
@@ -204,6 +227,8 @@ impl BusMessage {
             BusMessage::Nav(m) => &m.header,
             BusMessage::Atmosphere(m) => &m.header,
             BusMessage::Landing(m) => &m.header,
+            BusMessage::TargetObservation(m) => &m.header,
+            BusMessage::CameraNav(m) => &m.header,
         }
     }
 }

@@ -64,6 +64,10 @@ pub const ATMOSPHERE_TELEMETRY_RATE_HZ: u32 = 10;
 /// \[Hz\] Landing-planner telemetry rate (`LandingTelemetry`, mode `landing_site` only):
 /// the planner replans at 1 Hz and its commands change on the time scale of turns.
 pub const LANDING_TELEMETRY_RATE_HZ: u32 = 10;
+/// \[Hz\] Payload camera frame rate (`TargetObservation`, only when `[plant.target_camera]
+/// enabled`): frames are captured on the ticks due at this rate and delivered the camera's
+/// latency later, stamped with their capture time.
+pub const TARGET_CAMERA_RATE_HZ: u32 = 2;
 /// \[Hz\] Rate at which the SIL records plant truth to the log.
 pub const TRUTH_LOG_RATE_HZ: u32 = 10;
 
@@ -103,6 +107,8 @@ const _: () = {
     assert!(TRUTH_LOG_RATE_HZ.is_multiple_of(JSON_LOG_RATE_HZ));
     assert!(TRUTH_LOG_RATE_HZ.is_multiple_of(LOCATION_LOG_RATE_HZ));
     assert!(FSW_RATE_HZ.is_multiple_of(ATMOSPHERE_TELEMETRY_RATE_HZ));
+    assert!(FSW_RATE_HZ.is_multiple_of(TARGET_CAMERA_RATE_HZ));
+    assert!(1_000_000 % TARGET_CAMERA_RATE_HZ == 0);
     assert!(
         NAV_TELEMETRY_RATE_HZ.is_multiple_of(TRUTH_LOG_RATE_HZ)
             || TRUTH_LOG_RATE_HZ.is_multiple_of(NAV_TELEMETRY_RATE_HZ)

@@ -7,9 +7,10 @@ use interfaces::wire::{
     decode, encode, DecodeError, EncodeError, FrameSplitter, CRC_LEN, FRAME_OVERHEAD, MAX_FRAME_LEN, MAX_MESSAGE_LEN,
 };
 use interfaces::{
-    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, LandingPhase, LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, RetargetReason,
-    TickSync, Topic, WheelTelemetry,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, CameraNavTelemetry, FswMode,
+    FswTelemetry, GyroSample, Header, LandingPhase, LandingTelemetry, LandmarkDetection, MotorTelemetry, NavFix,
+    NavTelemetry, PayloadTorqueCommand, RetargetReason, TargetObservation, TickSync, Topic, WheelTelemetry,
+    MAX_LANDMARKS,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -203,6 +204,7 @@ fn samples() -> Vec<BusMessage> {
             header: h(8, 80_000),
             torque_payload_body_nm: [-36.0, 0.25, f32::MIN_POSITIVE],
             saturated: true,
+            psi_desired_rad: -3.1,
             valid: false,
         }),
         BusMessage::Nav(NavTelemetry {
@@ -248,6 +250,50 @@ fn samples() -> Vec<BusMessage> {
             trim_sink_rate_mps: 3.8,
             ground_wind_ne_mps: [0.3, 1.2],
             plans_done: 4_100,
+        }),
+        BusMessage::TargetObservation(TargetObservation {
+            header: h(12, 6_000_000),
+            in_view: true,
+            detections: [
+                LandmarkDetection {
+                    landmark: 0,
+                    u_px: 512.25,
+                    v_px: 300.5,
+                    valid: true,
+                },
+                LandmarkDetection {
+                    landmark: 2,
+                    u_px: 0.0,
+                    v_px: 1023.75,
+                    valid: true,
+                },
+                LandmarkDetection::default(),
+                LandmarkDetection::default(),
+            ],
+            detection_count: 2,
+            quality: 0.93,
+            pixel_sigma_px: 1.0,
+            valid: true,
+        }),
+        BusMessage::TargetObservation(TargetObservation {
+            header: h(13, 6_500_000),
+            pixel_sigma_px: 1.0,
+            valid: true,
+            ..TargetObservation::default()
+        }),
+        BusMessage::CameraNav(CameraNavTelemetry {
+            header: h(14, 6_700_000),
+            observation_seq: 12,
+            capture_time_us: 6_500_000,
+            accepted: 1,
+            rejected: 1,
+            innovation_px: [0.75, -2.5],
+            nis: 3.25,
+            bias_ne_m: [212.5, -301.0],
+            bias_covariance_m2: [400.0, -12.5, 380.0],
+            updates_accepted: 1_200,
+            updates_rejected: 14,
+            reacquisitions: 1,
         }),
     ]
 }
@@ -333,6 +379,7 @@ fn worst_cases() -> Vec<BusMessage> {
             header: hd,
             torque_payload_body_nm: [f; 3],
             saturated: true,
+            psi_desired_rad: f,
             valid: true,
         }),
         BusMessage::Nav(NavTelemetry {
@@ -379,6 +426,34 @@ fn worst_cases() -> Vec<BusMessage> {
             ground_wind_ne_mps: [f; 2],
             plans_done: u32::MAX,
         }),
+        BusMessage::TargetObservation(TargetObservation {
+            header: hd,
+            in_view: true,
+            detections: [LandmarkDetection {
+                landmark: u8::MAX,
+                u_px: f,
+                v_px: f,
+                valid: true,
+            }; MAX_LANDMARKS],
+            detection_count: u8::MAX,
+            quality: f,
+            pixel_sigma_px: f,
+            valid: true,
+        }),
+        BusMessage::CameraNav(CameraNavTelemetry {
+            header: hd,
+            observation_seq: u32::MAX,
+            capture_time_us: u64::MAX,
+            accepted: u8::MAX,
+            rejected: u8::MAX,
+            innovation_px: [f; 2],
+            nis: f,
+            bias_ne_m: [f; 2],
+            bias_covariance_m2: [f; 3],
+            updates_accepted: u32::MAX,
+            updates_rejected: u32::MAX,
+            reacquisitions: u32::MAX,
+        }),
     ]
 }
 
@@ -404,6 +479,8 @@ fn stream_of(n: usize) -> (Vec<BusMessage>, Vec<u8>) {
             BusMessage::Nav(x) => x.header.seq = seq,
             BusMessage::Atmosphere(x) => x.header.seq = seq,
             BusMessage::Landing(x) => x.header.seq = seq,
+            BusMessage::TargetObservation(x) => x.header.seq = seq,
+            BusMessage::CameraNav(x) => x.header.seq = seq,
         }
         stream.extend_from_slice(&frame_of(&m));
         msgs.push(m);
@@ -447,6 +524,34 @@ fn round_trip_every_variant() {
         // does not distinguish).
         assert_eq!(frame_of(&decode(&frame).unwrap()), frame);
     }
+}
+
+/// The camera's observation: every field and every detection survives the wire, and its
+/// postcard layout is the documented one (tag 13, header, in_view, four detections of
+/// u8 + 2 f32 + bool, count, quality, σ, valid).
+#[test]
+fn target_observation_round_trips_field_by_field() {
+    let msg = samples()
+        .into_iter()
+        .find(|m| matches!(m, BusMessage::TargetObservation(o) if o.in_view))
+        .unwrap();
+    let BusMessage::TargetObservation(sent) = msg else {
+        unreachable!()
+    };
+    let BusMessage::TargetObservation(got) = decode(&frame_of(&msg)).unwrap() else {
+        panic!("wrong variant");
+    };
+    assert_eq!(got, sent);
+    assert_eq!(got.detections[1].landmark, 2);
+    assert_eq!(got.detections[1].v_px.to_bits(), 1023.75f32.to_bits());
+    assert!(!got.detections[2].valid && !got.detections[3].valid);
+    let body = postcard::to_allocvec(&msg).unwrap();
+    assert_eq!(body[0], 13, "variant tag");
+    // seq 12, time 6 000 000 µs (varint 0x80 0x9B 0xEE 0x02), in_view, landmark 0, u = 512.25.
+    assert_eq!(&body[1..7], &[12, 0x80, 0x9B, 0xEE, 0x02, 1]);
+    assert_eq!(body[7], 0);
+    assert_eq!(&body[8..12], &512.25f32.to_le_bytes());
+    assert_eq!(body.len(), 1 + 5 + 1 + 4 * 10 + 1 + 4 + 4 + 1);
 }
 
 #[test]
@@ -538,10 +643,12 @@ fn max_frame_len_bound_holds_and_is_tight() {
         (Topic::Actuator, 1 + 15 + 16 + 1),
         (Topic::Telemetry, 1 + 15 + 1 + 48 + 1 + 8 + 15),
         (Topic::Wheels, 1 + 15 + 12 + 1),
-        (Topic::PayloadTorque, 1 + 15 + 12 + 2),
+        (Topic::PayloadTorque, 1 + 15 + 12 + 4 + 2),
         (Topic::Nav, 1 + 15 + 84 + 4 + 36 + 1 + 4 + 5),
         (Topic::Atmosphere, 1 + 15 + 24 + 4 + 16 + 4 * 5 + 8),
         (Topic::Landing, 1 + 15 + 3 + 24 + 20 + 8 + 4 + 16 + 5),
+        (Topic::TargetObservation, 1 + 15 + 1 + 4 * (1 + 8 + 1) + 1 + 8 + 1),
+        (Topic::CameraNav, 1 + 15 + 5 + 10 + 2 + 8 + 4 + 8 + 12 + 15),
     ];
     let mut longest = 0;
     for (msg, (topic, len)) in worst_cases().iter().zip(expected_postcard) {
@@ -971,6 +1078,7 @@ fn rate_constants_are_consistent() {
         rates::ACTUATOR_COMMAND_RATE_HZ,
         rates::FSW_TELEMETRY_RATE_HZ,
         rates::TRUTH_LOG_RATE_HZ,
+        rates::TARGET_CAMERA_RATE_HZ,
     ] {
         assert_eq!(rates::FSW_RATE_HZ % rate, 0, "{rate} Hz");
         assert_eq!(rates::ticks_per_sample(rate) * rate, rates::FSW_RATE_HZ);

@@ -9,8 +9,10 @@ pub mod model;
 pub mod params;
 pub mod plant;
 pub mod sensors;
+pub mod target_camera;
 pub mod wind;
 
-pub use params::{InitialState, ParamError, PlantParams};
+pub use params::{InitialState, ParamError, PlantParams, TargetCameraParams};
 pub use plant::{HeldInputs, Plant, PlantError, Touchdown, Truth};
 pub use sensors::Sensors;
+pub use target_camera::TargetCamera;

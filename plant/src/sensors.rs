@@ -11,8 +11,9 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::params::SensorParams;
+use crate::params::{SensorParams, TargetCameraParams};
 use crate::plant::{rng_for, Plant, RngStream};
+use crate::target_camera::TargetCamera;
 
 /// Wrap an angle to (−π, π].
 #[must_use]
@@ -136,6 +137,9 @@ pub struct Sensors {
     nav_rng: ChaCha8Rng,
     air_rng: ChaCha8Rng,
     fix_bias: FixBias,
+    /// The payload camera looking for the landing target (`None`: not flown).
+    target_camera: Option<TargetCamera>,
+    seed: u64,
     seq: Seq,
     /// \[s\] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
     gyro_period_s: f64,
@@ -152,6 +156,8 @@ impl Sensors {
             nav_rng: rng_for(seed, RngStream::NavFix),
             air_rng: rng_for(seed, RngStream::AirData),
             fix_bias: FixBias::new(params, rng_for(seed, RngStream::NavFixBias)),
+            target_camera: None,
+            seed,
             seq: Seq::default(),
             gyro_period_s: 1.0 / f64::from(GYRO_RATE_HZ),
         }
@@ -162,6 +168,49 @@ impl Sensors {
     #[must_use]
     pub fn fix_bias_ne_m(&self) -> [f64; 2] {
         self.fix_bias.ne_m
+    }
+
+    /// Fly the payload camera of `params` (when `params.enabled`; otherwise none), mounted
+    /// at `p_cam_body_m` (`[plant.camera] position_from_joint_m`), looking for the landing
+    /// target at `target_ne_m` (\[m\] North, East of the release point's surface projection,
+    /// on the ground: the fsw's target). It draws on its own random stream, so the other
+    /// samples are the same with and without it.
+    pub fn set_target_camera(&mut self, params: &TargetCameraParams, p_cam_body_m: [f64; 3], target_ne_m: [f64; 2]) {
+        self.target_camera = params.enabled.then(|| {
+            TargetCamera::new(
+                params,
+                p_cam_body_m,
+                target_ne_m,
+                self.params.perfect_sensors,
+                rng_for(self.seed, RngStream::TargetCamera),
+            )
+        });
+    }
+
+    /// The payload camera, when it flies.
+    #[must_use]
+    pub fn target_camera(&self) -> Option<&TargetCamera> {
+        self.target_camera.as_ref()
+    }
+
+    /// Whether the landing target is in the payload camera's image now (truth, geometry
+    /// only; false without a camera).
+    #[must_use]
+    pub fn target_in_view(&self, plant: &Plant) -> bool {
+        self.target_camera.as_ref().is_some_and(|c| c.target_in_view(plant))
+    }
+
+    /// Sequence number of the last false detection the camera delivered (truth; 0 before
+    /// the first and without a camera).
+    #[must_use]
+    pub fn target_camera_last_false_seq(&self) -> u32 {
+        self.target_camera.as_ref().map_or(0, TargetCamera::last_false_seq)
+    }
+
+    /// False detections the payload camera has delivered (truth; 0 without a camera).
+    #[must_use]
+    pub fn target_camera_false_detections(&self) -> u32 {
+        self.target_camera.as_ref().map_or(0, TargetCamera::false_detections)
     }
 
     /// Sample the payload gyro at `rate_hz` instead of `GYRO_RATE_HZ`: the fast attitude
@@ -327,6 +376,12 @@ impl Sensors {
             }));
             self.seq.wheels = self.seq.wheels.wrapping_add(1);
         }
+
+        // The payload camera (its captures due at TARGET_CAMERA_RATE_HZ, its deliveries
+        // `latency_s` later), only when it flies.
+        if let Some(camera) = &mut self.target_camera {
+            camera.sample(tick, time_us, plant, out);
+        }
     }
 }
 
@@ -416,5 +471,49 @@ mod tests {
             ..p
         };
         assert!(!FixBias::new(&perfect, rng_for(1, RngStream::NavFixBias)).enabled);
+    }
+
+    /// The payload camera draws on its own stream: with it on, every other sample of 300
+    /// ticks is the same, and its frames come in at 2 Hz after their 0.2 s latency.
+    #[test]
+    fn the_target_camera_leaves_the_other_samples_as_they_were() {
+        use crate::params::{InitialState, PlantParams, TargetCameraParams};
+        let plant = Plant::new(&PlantParams::default(), &InitialState::default(), 0, 0.01).unwrap();
+        let p = SensorParams::default();
+        let mut without = Sensors::new(&p, 9);
+        let mut with = Sensors::new(&p, 9);
+        with.set_target_camera(
+            &TargetCameraParams {
+                enabled: true,
+                ..TargetCameraParams::default()
+            },
+            [0.125, 0.125, 0.75],
+            [2500.0, 0.0],
+        );
+        let mut off = Sensors::new(&p, 9);
+        off.set_target_camera(&TargetCameraParams::default(), [0.125, 0.125, 0.75], [2500.0, 0.0]);
+        assert!(off.target_camera().is_none() && with.target_camera().is_some());
+        let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+        let mut frames = Vec::new();
+        for tick in 0..300u64 {
+            let t = tick * 10_000;
+            without.sample(tick, t, &plant, &mut a);
+            off.sample(tick, t, &plant, &mut c);
+            let mut out = Vec::new();
+            with.sample(tick, t, &plant, &mut out);
+            for m in out {
+                match m {
+                    BusMessage::TargetObservation(o) => frames.push((tick, o.header.time_us)),
+                    other => b.push(other),
+                }
+            }
+        }
+        assert!(a.len() > 1000);
+        assert_eq!(a, b);
+        assert_eq!(a, c);
+        assert_eq!(
+            frames,
+            (0..6u64).map(|k| (50 * k + 20, 500_000 * k)).collect::<Vec<_>>()
+        );
     }
 }

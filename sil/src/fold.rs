@@ -15,7 +15,7 @@ use plant::{PlantParams, Truth};
 use serde::{Deserialize, Serialize};
 
 use crate::series::{Channel, Series, SeriesRow, SERIES_RATE_HZ};
-use crate::summary::{Accumulator, EstimationStats, LandingFold, Summary};
+use crate::summary::{Accumulator, CameraFold, EstimationStats, LandingFold, Summary};
 
 /// The touchdown, as the plant found it (instant of h = 0, interpolated).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,6 +66,7 @@ pub struct FlightFold {
     acc: Accumulator,
     est: EstimationStats,
     landing: LandingFold,
+    camera: CameraFold,
     series: Series,
     frames_to_fsw: u64,
     frames_from_fsw: u64,
@@ -86,6 +87,7 @@ impl FlightFold {
             acc: Accumulator::default(),
             est: EstimationStats::default(),
             landing: LandingFold::default(),
+            camera: CameraFold::default(),
             series: Series::default(),
             frames_to_fsw: 0,
             frames_from_fsw: 0,
@@ -132,7 +134,12 @@ impl FlightFold {
             }
             BusMessage::Nav(n) => self.nav = Some(*n),
             BusMessage::Atmosphere(a) => self.atmosphere = Some(*a),
-            BusMessage::Landing(l) => self.landing.landing(l),
+            BusMessage::Landing(l) => {
+                self.landing.landing(l);
+                self.camera.landing(l);
+            }
+            BusMessage::TargetObservation(o) => self.camera.observation(o),
+            BusMessage::CameraNav(c) => self.camera.camera_nav(c),
             _ => {}
         }
     }
@@ -141,6 +148,7 @@ impl FlightFold {
     pub fn truth(&mut self, truth: &Truth) {
         self.acc.add(truth);
         self.landing.truth(truth);
+        self.camera.truth(truth);
         let time_us = (truth.time_s * 1e6).round() as u64;
         let same_tick = |h: &interfaces::Header| h.time_us == time_us;
         let Some(t) = self.telemetry.filter(|t| same_tick(&t.header)) else {
@@ -229,6 +237,22 @@ impl FlightFold {
             control_torque_max_nm: torque,
             nav_position_error_max_m: nav_p,
             fix_bias_true_m: fin.nav_fix_bias_ne_m[0].hypot(fin.nav_fix_bias_ne_m[1]),
+            camera_frames: self.camera.frames(),
+            camera_frames_in_view: self.camera.frames_in_view(),
+            false_detections_injected: fin.target_camera_false_detections,
+            false_detections_rejected: self.camera.false_detections().0,
+            false_detections_accepted: self.camera.false_detections().1.to_vec(),
+            target_in_view_final_fraction: self.camera.in_view_final_fraction(),
+            fix_bias_estimated_m: self
+                .camera
+                .last_nav()
+                .map(|c| f64::from(c.bias_ne_m[0]).hypot(f64::from(c.bias_ne_m[1]))),
+            fix_bias_error_m: self.camera.bias_errors_m().0,
+            fix_bias_error_at_final_m: self.camera.bias_errors_m().1,
+            fix_bias_nees_mean: self.camera.bias_nees_mean(),
+            camera_updates_accepted: self.camera.last_nav().map_or(0, |c| c.updates_accepted),
+            camera_updates_rejected: self.camera.last_nav().map_or(0, |c| c.updates_rejected),
+            camera_reacquisitions: self.camera.last_nav().map_or(0, |c| c.reacquisitions),
             nav_velocity_error_max_mps: nav_v,
             nav_heading_error_max_deg: nav_h,
             nav_nees_mean: nees_mean,

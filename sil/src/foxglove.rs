@@ -15,7 +15,10 @@
 //!   `/json/plant/attitude`, `/json/plant/nav_fix`, `/json/plant/air_data`,
 //!   `/json/plant/motor`, `/json/plant/wheels`, `/json/plant/tick`: the sensor samples as
 //!   sent), so that a stock viewer shows the fsw's inputs beside the truth; the `/bus`
-//!   blocks themselves are ours to decode.
+//!   blocks themselves are ours to decode. The payload camera's
+//!   `/json/plant/target_observation` carries every message: its rate
+//!   (`TARGET_CAMERA_RATE_HZ`) is below the mirrors', and its capture times (the header's,
+//!   the latency before the tick it arrives in) are not all on their grid.
 //! - The plant truth (`/plant/truth`, JSON already) carries the truth states,
 //!   deflections, line tensions, pointing angles and the true wind.
 //!
@@ -220,6 +223,8 @@ fn default_message(topic: interfaces::Topic) -> BusMessage {
         Topic::Nav => BusMessage::Nav(Default::default()),
         Topic::Atmosphere => BusMessage::Atmosphere(Default::default()),
         Topic::Landing => BusMessage::Landing(Default::default()),
+        Topic::TargetObservation => BusMessage::TargetObservation(Default::default()),
+        Topic::CameraNav => BusMessage::CameraNav(Default::default()),
     }
 }
 
@@ -265,10 +270,12 @@ impl JsonChannels {
         s
     }
 
-    /// Take one bus message: mirrored when it is due at [`JSON_LOG_RATE_HZ`].
+    /// Take one bus message: mirrored when it is due at [`JSON_LOG_RATE_HZ`] (a target
+    /// observation always).
     pub fn bus(&mut self, writer: &mut LogWriter, msg: &BusMessage) -> Result<(), LogError> {
         let time_us = msg.header().time_us;
-        if !is_due(time_us, JSON_LOG_RATE_HZ) {
+        let every = matches!(msg, BusMessage::TargetObservation(_) | BusMessage::CameraNav(_));
+        if !every && !is_due(time_us, JSON_LOG_RATE_HZ) {
             return Ok(());
         }
         let Some(i) = MIRRORED.iter().position(|t| *t == msg.topic()) else {

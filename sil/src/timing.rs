@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use fsw::{Fsw, InputAssembler};
 use interfaces::rates::{FSW_DT_US, FSW_RATE_HZ};
-use plant::{Plant, Sensors};
+use plant::Plant;
 
 use crate::run::{RunError, TickSchedule};
 use crate::scenario::LoadedScenario;
@@ -38,8 +38,7 @@ pub fn time_fsw_steps(scenario: &LoadedScenario, seed: u64) -> Result<StepTiming
     let sc = &scenario.scenario;
     let schedule = TickSchedule::for_fsw(&sc.fsw);
     let mut plant = Plant::new(&sc.plant, &sc.initial, seed, schedule.plant_dt_s())?;
-    let mut sensors = Sensors::new(&sc.plant.sensors, seed);
-    schedule.configure(&mut sensors);
+    let mut sensors = crate::run::sensors_for(sc, seed, &schedule);
     let mut fsw = Fsw::new(&sc.fsw).map_err(RunError::FswConfig)?;
     let mut assembler = InputAssembler::new();
     let max_ticks = (sc.stop.max_time_s * f64::from(FSW_RATE_HZ)).ceil() as u64;

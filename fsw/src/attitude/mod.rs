@@ -80,6 +80,8 @@ pub struct AttitudeCommandOut {
     pub torque_payload_body_nm: [f32; 3],
     /// At least one axis was clipped to `max_torque_nm`.
     pub saturated: bool,
+    /// \[rad\] the yaw ψ_d the torque was computed for.
+    pub psi_desired_rad: f32,
     /// The inputs were known and finite (false: zero torque).
     pub valid: bool,
 }
@@ -89,8 +91,32 @@ impl AttitudeCommandOut {
     const NONE: Self = Self {
         torque_payload_body_nm: [0.0; 3],
         saturated: false,
+        psi_desired_rad: 0.0,
         valid: false,
     };
+}
+
+/// \[rad\] The bearing ψ_d (from North, positive towards East, (−π, π]) from the
+/// estimated position `position_ne_m` to the landing target `target_ne_m` (both \[m\]
+/// North, East), which points the payload's x axis, and with it the camera's boresight
+/// (docs/camera.md), at the target; `held` (the last bearing) while the target is within
+/// `hold_radius_m` horizontally, where the bearing is ill-defined, or the position is not
+/// finite. `None` only when there is nothing to hold yet.
+#[must_use]
+pub fn bearing_to_target_rad(
+    position_ne_m: [f32; 2],
+    target_ne_m: [f32; 2],
+    hold_radius_m: f32,
+    held: Option<f32>,
+) -> Option<f32> {
+    let d_n = target_ne_m[0] - position_ne_m[0];
+    let d_e = target_ne_m[1] - position_ne_m[1];
+    let distance_m = libm::hypotf(d_n, d_e);
+    if distance_m.is_finite() && distance_m > hold_radius_m && distance_m > 0.0 {
+        Some(libm::atan2f(d_e, d_n))
+    } else {
+        held
+    }
 }
 
 /// The payload attitude law 12.56 with its parameters. Stateless (a PD on the current
@@ -124,10 +150,11 @@ impl AttitudeLaw {
 
     /// One step on navigation's payload attitude estimate: the rate term takes the
     /// low-pass-filtered (12.25) or the raw gyro rate (`rate_input`), less the gyro-bias
-    /// estimate. Invalid (zero torque) when the law is off or the angles or rates are not
-    /// known yet.
+    /// estimate. ψ_d is `psi_desired_rad` when given (the bearing to the landing target,
+    /// [`bearing_to_target_rad`]), else the parameter's. Invalid (zero torque) when the law
+    /// is off or the angles or rates are not known yet.
     #[must_use]
-    pub fn step(&self, payload: &PayloadAttitudeEstimate) -> AttitudeCommandOut {
+    pub fn step(&self, payload: &PayloadAttitudeEstimate, psi_desired_rad: Option<f32>) -> AttitudeCommandOut {
         let (Some(euler), Some(filtered)) = (payload.euler_rad, payload.gyro_filtered_radps) else {
             return AttitudeCommandOut::NONE;
         };
@@ -137,7 +164,8 @@ impl AttitudeLaw {
         };
         let bias = payload.gyro_bias_radps;
         let rate = [rate[0] - bias[0], rate[1] - bias[1], rate[2] - bias[2]];
-        let out = self.pd_torque(euler, rate);
+        let psi_d = psi_desired_rad.unwrap_or(self.params.psi_desired_rad);
+        let out = self.pd_torque_to(euler, rate, psi_d);
         AttitudeCommandOut {
             valid: out.valid && self.params.actuator != AttitudeActuator::None,
             ..out
@@ -150,6 +178,17 @@ impl AttitudeLaw {
     /// says whether the inputs were finite; zero torque when they are not or the law is off.
     #[must_use]
     pub fn pd_torque(&self, euler_payload_rad: [f32; 3], omega_payload_radps: [f32; 3]) -> AttitudeCommandOut {
+        self.pd_torque_to(euler_payload_rad, omega_payload_radps, self.params.psi_desired_rad)
+    }
+
+    /// [`AttitudeLaw::pd_torque`] towards the yaw `psi_desired_rad` instead of the
+    /// parameter's.
+    fn pd_torque_to(
+        &self,
+        euler_payload_rad: [f32; 3],
+        omega_payload_radps: [f32; 3],
+        psi_desired_rad: f32,
+    ) -> AttitudeCommandOut {
         let params = &self.params;
         let finite = euler_payload_rad
             .iter()
@@ -157,6 +196,7 @@ impl AttitudeLaw {
             .all(|v| v.is_finite());
         let mut out = AttitudeCommandOut {
             valid: finite,
+            psi_desired_rad,
             ..AttitudeCommandOut::NONE
         };
         if !finite || params.actuator == AttitudeActuator::None {
@@ -166,7 +206,7 @@ impl AttitudeLaw {
         let err = [
             wrap_pi(phi - params.phi_desired_rad),
             theta - params.theta_desired_rad,
-            wrap_pi(psi - params.psi_desired_rad),
+            wrap_pi(psi - psi_desired_rad),
         ];
         for (i, tau) in out.torque_payload_body_nm.iter_mut().enumerate() {
             let (Some(e), Some(w), Some(kp), Some(kd), Some(lim)) = (

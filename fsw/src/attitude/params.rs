@@ -58,6 +58,16 @@ pub struct AttitudeLawParams {
     /// `interfaces::rates::ATTITUDE_FAST_RATE_HZ` (the harness then adds the attitude
     /// sub-ticks), not only once per fsw tick. Default false.
     pub fast_loop: bool,
+    /// Point the payload camera at the landing target (issue 21): in guidance mode
+    /// `landing_site`, ψ_d is the bearing from the estimated position to the target
+    /// (`[fsw.guidance.landing]`), instead of `psi_desired_rad`, so that the boresight (in
+    /// the payload's x–z plane) looks towards it; held while the target is within
+    /// `pointing_hold_radius_m` (the bearing is ill-defined overhead). Roll and pitch keep
+    /// their desired values. Needs an actuator and guidance mode `landing_site`. Default false.
+    pub point_at_target: bool,
+    /// \[m\] horizontal distance to the target within which the pointing bearing is held.
+    /// Default 30, range [0, 1e4].
+    pub pointing_hold_radius_m: f32,
 }
 
 impl Default for AttitudeLawParams {
@@ -83,6 +93,8 @@ impl AttitudeLawParams {
             max_torque_nm: [0.4; 3],
             rate_input: AttitudeRateInput::Filtered,
             fast_loop: false,
+            point_at_target: false,
+            pointing_hold_radius_m: 30.0,
         }
     }
 
@@ -149,6 +161,21 @@ impl AttitudeLawParams {
         }
         for t in self.max_torque_nm {
             check("fsw.attitude.max_torque_nm", t, t > 0.0, "(0, inf]")?;
+        }
+        let r = self.pointing_hold_radius_m;
+        check(
+            "fsw.attitude.pointing_hold_radius_m",
+            r,
+            (0.0..=1e4).contains(&r),
+            "[0, 1e4]",
+        )?;
+        if self.point_at_target {
+            check(
+                "fsw.attitude.point_at_target",
+                1.0,
+                self.actuator != AttitudeActuator::None,
+                "0 (false) unless fsw.attitude.actuator is set",
+            )?;
         }
         Ok(())
     }

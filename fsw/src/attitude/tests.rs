@@ -347,3 +347,76 @@ fn non_finite_input_gives_zero_torque() {
     let out = payload_torque_command(&AttitudeLawParams::thesis_ideal_torque(), [1.0; 3], [1.0; 3]);
     assert!(out.torque_payload_body_nm.iter().all(|t| t.is_finite()) && !out.saturated);
 }
+
+/// `landing_site_camera`'s yaw-only pointing on the reaction wheels (K_p = 1 N·m/rad,
+/// K_d = 4 N·m·s/rad, no roll or pitch torque: the suspension pendulum is left to hang, the
+/// wheels would only store the momentum of its steady offsets): the yaw loop is stable at
+/// 100 Hz with and without a tick of delay, ω_n = √(K_p/I) = 0.35 rad/s, ζ = K_d/(2√(K_p·I))
+/// = 0.69; 20° of bearing error asks 0.35 N·m, within the wheels' 0.4 N·m.
+#[test]
+fn target_pointing_yaw_gains_are_stable_and_within_the_wheel_torque() {
+    let (ra, rb) = pole_radius(INERTIA, 0.0, DT, 1.0, 4.0);
+    assert!(ra < 1.0 && rb < 1.0, "{ra} {rb}");
+    let zeta = 4.0 / (2.0 * (1.0 * INERTIA).sqrt());
+    assert!((zeta - 0.693).abs() < 1e-3, "{zeta}");
+    assert!(1.0 * 20f64.to_radians() < 0.4);
+}
+
+/// The pointing bearing: from North towards East, towards the target; held within the
+/// hold radius and on a non-finite position; `None` with nothing to hold.
+#[test]
+fn the_pointing_bearing_looks_at_the_target_and_holds_overhead() {
+    use core::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let b = |p: [f32; 2], held| bearing_to_target_rad(p, [1000.0, -500.0], 30.0, held);
+    assert!((b([0.0, -1500.0], None).unwrap() - FRAC_PI_4).abs() < 1e-6);
+    assert!((b([1000.0, 0.0], None).unwrap() + FRAC_PI_2).abs() < 1e-6);
+    assert!((b([2000.0, -500.0], None).unwrap().abs() - PI).abs() < 1e-6);
+    assert_eq!(b([990.0, -480.0], Some(0.25)), Some(0.25));
+    assert_eq!(b([990.0, -480.0], None), None);
+    assert_eq!(b([f32::NAN, 0.0], Some(-1.0)), Some(-1.0));
+}
+
+/// The law turns the payload towards the ψ_d it is given (a bearing of 90° with the
+/// payload at 80°: positive yaw torque), and reports that ψ_d; without one, the parameter's.
+#[test]
+fn the_law_yaws_towards_a_given_bearing() {
+    let p = AttitudeLawParams {
+        kp_nm_per_rad: [0.0, 0.0, 1.0],
+        kd_nms_per_rad: [0.0, 0.0, 4.0],
+        max_torque_nm: [0.4; 3],
+        point_at_target: true,
+        ..AttitudeLawParams::thesis_reaction_wheels()
+    };
+    p.validate().unwrap();
+    let law = AttitudeLaw::from_checked(&p);
+    let payload = PayloadAttitudeEstimate {
+        euler_rad: Some([0.0, -0.0366, 80f32.to_radians()]),
+        gyro_filtered_radps: Some([0.0; 3]),
+        gyro_radps: None,
+        gyro_bias_radps: [0.0; 3],
+    };
+    let out = law.step(&payload, Some(90f32.to_radians()));
+    assert!(out.valid);
+    let tau = out.torque_payload_body_nm;
+    assert!((tau[2] - 10f32.to_radians()).abs() < 1e-5, "{tau:?}");
+    assert_eq!((tau[0], tau[1]), (0.0, 0.0));
+    assert_eq!(out.psi_desired_rad, 90f32.to_radians());
+    let out = law.step(&payload, None);
+    assert_eq!(out.psi_desired_rad, 0.0);
+    assert!(out.torque_payload_body_nm[2] < -0.4 + 1e-6);
+}
+
+/// Pointing needs an actuator.
+#[test]
+fn pointing_without_an_actuator_is_refused() {
+    let p = AttitudeLawParams {
+        point_at_target: true,
+        ..AttitudeLawParams::default()
+    };
+    assert_eq!(p.validate().unwrap_err().key, "fsw.attitude.point_at_target");
+    let p = AttitudeLawParams {
+        pointing_hold_radius_m: -1.0,
+        ..AttitudeLawParams::default()
+    };
+    assert_eq!(p.validate().unwrap_err().key, "fsw.attitude.pointing_hold_radius_m");
+}

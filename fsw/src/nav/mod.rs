@@ -31,6 +31,7 @@
 //! non-finite state keeps the previous one. No panics, no allocation.
 
 pub mod attitude;
+pub mod camera;
 pub mod output;
 pub mod params;
 pub mod passthrough;

@@ -2,16 +2,16 @@
 //! computed from its fields, and a compile-time tripwire that fails when a message changes.
 
 use crate::{
-    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, FswMode, FswTelemetry, GyroSample,
-    Header, LandingPhase, LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry, PayloadTorqueCommand, RetargetReason,
-    TickSync, WheelTelemetry,
+    ActuatorCommand, AirData, AtmosphereTelemetry, AttitudeSample, BusMessage, CameraNavTelemetry, FswMode,
+    FswTelemetry, GyroSample, Header, LandingPhase, LandingTelemetry, MotorTelemetry, NavFix, NavTelemetry,
+    PayloadTorqueCommand, RetargetReason, TargetObservation, TickSync, WheelTelemetry, MAX_LANDMARKS,
 };
 
 // ---------------------------------------------------------------------------------------
 // Size bound
 // ---------------------------------------------------------------------------------------
 //
-// postcard encodes: u32 as a varint (at most 5 bytes), u64 as a varint (at most 10),
+// postcard encodes: u8 as 1 raw byte, u32 as a varint (at most 5 bytes), u64 as a varint (at most 10),
 // f32/f64 as 4/8 raw little-endian bytes, bool as 1 byte, fixed-size arrays as their
 // elements with no length prefix, structs as their fields in order, and an enum variant
 // as a varint of its index (1 byte while an enum has fewer than 128 variants) followed by
@@ -25,6 +25,7 @@ const VARINT_U64: usize = 10;
 const F32: usize = 4;
 const F64: usize = 8;
 const BOOL: usize = 1;
+const U8: usize = 1;
 /// Enum discriminant (varint of the variant index; 1 byte for fewer than 128 variants).
 const TAG: usize = 1;
 
@@ -38,11 +39,15 @@ const TICK: usize = HEADER + VARINT_U64;
 const ACTUATOR: usize = HEADER + 2 * F32 + 2 * F32 + BOOL;
 const TELEMETRY: usize = HEADER + TAG + 3 * F32 + 3 * F32 + 3 * F32 + 3 * F32 + BOOL + 2 * F32 + 3 * VARINT_U32;
 const WHEELS: usize = HEADER + 3 * F32 + BOOL;
-const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + BOOL;
+const PAYLOAD_TORQUE: usize = HEADER + 3 * F32 + BOOL + F32 + BOOL;
 const NAV: usize = HEADER + 21 * F32 + F32 + 3 * 3 * F32 + BOOL + F32 + VARINT_U32;
 const ATMOSPHERE: usize = HEADER + 3 * F32 + 3 * F32 + F32 + 4 * F32 + 4 * VARINT_U32 + 2 * F32;
 const LANDING: usize =
     HEADER + TAG + BOOL + TAG + 3 * 2 * F32 + 5 * F32 + 2 * F32 + F32 + 2 * F32 + 2 * F32 + VARINT_U32;
+const LANDMARK_DETECTION: usize = U8 + 2 * F32 + BOOL;
+const TARGET_OBSERVATION: usize = HEADER + BOOL + MAX_LANDMARKS * LANDMARK_DETECTION + U8 + 2 * F32 + BOOL;
+const CAMERA_NAV: usize =
+    HEADER + VARINT_U32 + VARINT_U64 + 2 * U8 + 2 * F32 + F32 + 2 * F32 + 3 * F32 + 3 * VARINT_U32;
 
 const fn max_of(sizes: &[usize]) -> usize {
     let mut max = 0;
@@ -73,6 +78,8 @@ pub const MAX_MESSAGE_LEN: usize = TAG
         NAV,
         ATMOSPHERE,
         LANDING,
+        TARGET_OBSERVATION,
+        CAMERA_NAV,
     ]);
 
 /// Length of the CRC-32 appended to the postcard body, in bytes.
@@ -246,10 +253,11 @@ fn wire_size_tripwire(msg: &BusMessage) {
             header: h,
             torque_payload_body_nm,
             saturated,
+            psi_desired_rad,
             valid,
         }) => {
             header(h);
-            let _: (&[f32; 3], &bool, &bool) = (torque_payload_body_nm, saturated, valid);
+            let _: (&[f32; 3], &bool, &f32, &bool) = (torque_payload_body_nm, saturated, psi_desired_rad, valid);
         }
         BusMessage::Nav(NavTelemetry {
             header: h,
@@ -334,6 +342,47 @@ fn wire_size_tripwire(msg: &BusMessage) {
             );
             let _: (&[f32; 2], &f32, &u32) = (pattern_center_ne_m, pattern_radius_m, plans_done);
             let _: (&f32, &f32, &[f32; 2]) = (trim_airspeed_horizontal_mps, trim_sink_rate_mps, ground_wind_ne_mps);
+        }
+        BusMessage::TargetObservation(TargetObservation {
+            header: h,
+            in_view,
+            detections,
+            detection_count,
+            quality,
+            pixel_sigma_px,
+            valid,
+        }) => {
+            header(h);
+            let _: (&bool, &u8, &f32, &f32, &bool) = (in_view, detection_count, quality, pixel_sigma_px, valid);
+            for d in detections {
+                let crate::LandmarkDetection {
+                    landmark,
+                    u_px,
+                    v_px,
+                    valid,
+                } = d;
+                let _: (&u8, &f32, &f32, &bool) = (landmark, u_px, v_px, valid);
+            }
+            let _: &[crate::LandmarkDetection; MAX_LANDMARKS] = detections;
+        }
+        BusMessage::CameraNav(CameraNavTelemetry {
+            header: h,
+            observation_seq,
+            capture_time_us,
+            accepted,
+            rejected,
+            innovation_px,
+            nis,
+            bias_ne_m,
+            bias_covariance_m2,
+            updates_accepted,
+            updates_rejected,
+            reacquisitions,
+        }) => {
+            header(h);
+            let _: (&u32, &u64, &u8, &u8) = (observation_seq, capture_time_us, accepted, rejected);
+            let _: (&[f32; 2], &f32, &[f32; 2], &[f32; 3]) = (innovation_px, nis, bias_ne_m, bias_covariance_m2);
+            let _: (&u32, &u32, &u32) = (updates_accepted, updates_rejected, reacquisitions);
         }
     }
 }

@@ -5,7 +5,8 @@
 //!
 //! One file per concern: the vehicle (`vehicle.rs`: Table 9.1 and §5.1), Titan and its
 //! winds (`environment.rs`), the sensors (`sensors.rs`), the point mass (`point_mass.rs`),
-//! the initial state (`initial.rs`) and every range (`validate.rs`); all re-exported here.
+//! the payload camera as a sensor of the landing target (`target_camera.rs`), the initial
+//! state (`initial.rs`) and every range (`validate.rs`); all re-exported here.
 
 use serde::{Deserialize, Serialize};
 
@@ -13,6 +14,7 @@ mod environment;
 mod initial;
 mod point_mass;
 mod sensors;
+mod target_camera;
 #[cfg(test)]
 mod tests;
 mod validate;
@@ -22,6 +24,7 @@ pub use environment::{DriftWind, Environment, GustBand, GustWind};
 pub use initial::InitialState;
 pub use point_mass::{BankStep, PointMassParams, MAX_BANK_STEPS};
 pub use sensors::SensorParams;
+pub use target_camera::TargetCameraParams;
 pub use validate::ParamError;
 pub use vehicle::{AeroCoefficients, Geometry};
 
@@ -50,6 +53,8 @@ pub struct PlantParams {
     pub attitude_actuator: crate::attitude::AttitudeActuatorParams,
     /// Payload camera geometry and pointing reference (thesis §12.3).
     pub camera: crate::camera::CameraParams,
+    /// The payload camera as a sensor of the landing target (issue 21). Default off.
+    pub target_camera: TargetCameraParams,
     /// Which equations of motion fly. Default `nine_dof`.
     pub dynamics: Dynamics,
     /// The point mass of `dynamics = "point_mass"` (thesis 3.9–3.10).

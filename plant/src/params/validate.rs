@@ -1,7 +1,7 @@
 //! Every parameter's range, checked once by [`PlantParams::validate`]; the first one out of
 //! range is reported with its dotted key.
 
-use super::{InitialState, PlantParams, PointMassParams, MAX_BANK_STEPS};
+use super::{InitialState, PlantParams, PointMassParams, TargetCameraParams, MAX_BANK_STEPS};
 
 /// A parameter outside its range: the dotted key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -379,7 +379,83 @@ impl PlantParams {
             pitch.abs() < core::f64::consts::FRAC_PI_2,
             "(-π/2, π/2)",
         )?;
+        self.target_camera.validate()?;
         self.point_mass.validate()
+    }
+}
+
+impl TargetCameraParams {
+    fn validate(&self) -> Result<(), ParamError> {
+        check(
+            "plant.target_camera.depression_deg",
+            self.depression_deg,
+            (-90.0..=90.0).contains(&self.depression_deg),
+            "[-90, 90]",
+        )?;
+        for (k, v) in [
+            ("plant.target_camera.image_width_px", self.image_width_px),
+            ("plant.target_camera.image_height_px", self.image_height_px),
+        ] {
+            check(k, f64::from(v), (2..=65_536).contains(&v), "[2, 65536]")?;
+        }
+        check(
+            "plant.target_camera.horizontal_fov_deg",
+            self.horizontal_fov_deg,
+            in_open_closed(self.horizontal_fov_deg, 0.0, 170.0),
+            "(0, 170]",
+        )?;
+        check(
+            "plant.target_camera.latency_s",
+            self.latency_s,
+            (0.0..=10.0).contains(&self.latency_s),
+            "[0, 10]",
+        )?;
+        check(
+            "plant.target_camera.pixel_sigma_px",
+            self.pixel_sigma_px,
+            (0.0..=100.0).contains(&self.pixel_sigma_px),
+            "[0, 100]",
+        )?;
+        check(
+            "plant.target_camera.haze_altitude_m",
+            self.haze_altitude_m,
+            in_open_closed(self.haze_altitude_m, 0.0, 1e6),
+            "(0, 1e6]",
+        )?;
+        check(
+            "plant.target_camera.max_range_m",
+            self.max_range_m,
+            in_open_closed(self.max_range_m, 0.0, 1e7),
+            "(0, 1e7]",
+        )?;
+        for (k, v) in [
+            (
+                "plant.target_camera.missed_detection_probability",
+                self.missed_detection_probability,
+            ),
+            (
+                "plant.target_camera.false_detection_probability",
+                self.false_detection_probability,
+            ),
+        ] {
+            check(k, v, (0.0..=1.0).contains(&v), "[0, 1]")?;
+        }
+        let n = self.landmarks_ne_m.len();
+        check(
+            "plant.target_camera.landmarks_ne_m",
+            n as f64,
+            (1..=interfaces::MAX_LANDMARKS).contains(&n),
+            "1 to 4 landmarks (interfaces::MAX_LANDMARKS)",
+        )?;
+        for v in self.landmarks_ne_m.iter().flatten() {
+            check(
+                "plant.target_camera.landmarks_ne_m",
+                *v,
+                v.abs() <= 1e4,
+                "each offset in [-1e4, 1e4]",
+            )?;
+        }
+        Ok(())
     }
 }
 

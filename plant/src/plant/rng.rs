@@ -20,6 +20,8 @@ pub enum RngStream {
     AirData = 5,
     /// Navigation-fix bias (its draw and its random walk).
     NavFixBias = 6,
+    /// Payload camera's target detections (misses, false detections, pixel noise).
+    TargetCamera = 7,
 }
 
 /// A ChaCha8 generator for `stream` of run `seed`.

@@ -96,6 +96,22 @@ pub struct Truth {
     /// written before it existed.
     #[serde(default)]
     pub nav_fix_bias_ne_m: [f64; 2],
+    /// False detections the payload camera has delivered to the fsw so far (the sensors',
+    /// issue 21: `[plant.target_camera] false_detection_probability`); zero without the
+    /// camera and in logs written before it existed.
+    #[serde(default)]
+    pub target_camera_false_detections: u32,
+    /// The landing target is in the payload camera's image now (geometry only: in front,
+    /// inside the image, below the haze altitude and within the visibility range; a missed
+    /// or false detection does not change it); false without the camera and in logs written
+    /// before it existed.
+    #[serde(default)]
+    pub target_in_view: bool,
+    /// Sequence number of the last false detection delivered (meaningful once
+    /// `target_camera_false_detections` > 0: at 2 Hz at most one frame arrives between two
+    /// truth records, so the record after a false one names it).
+    #[serde(default)]
+    pub target_camera_last_false_seq: u32,
 }
 
 impl Plant {
@@ -143,6 +159,11 @@ impl Plant {
             omega_payload_body_peak_dps: deg(&self.payload_rate_peak_radps),
             // The sensors' (the runner sets it from `Sensors::fix_bias_ne_m`).
             nav_fix_bias_ne_m: [0.0; 2],
+            // The sensors' (the runner sets it from `Sensors::target_camera_false_detections`).
+            target_camera_false_detections: 0,
+            // The sensors' (the runner sets it from `Sensors::target_in_view`).
+            target_in_view: false,
+            target_camera_last_false_seq: 0,
         }
     }
 }

@@ -120,6 +120,7 @@ pub fn rates_table() -> Vec<(String, String)> {
         NAV_TELEMETRY_RATE_HZ,
         ATMOSPHERE_TELEMETRY_RATE_HZ,
         LANDING_TELEMETRY_RATE_HZ,
+        TARGET_CAMERA_RATE_HZ,
         TRUTH_LOG_RATE_HZ,
         JSON_LOG_RATE_HZ,
         LOCATION_LOG_RATE_HZ,

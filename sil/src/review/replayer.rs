@@ -191,11 +191,18 @@ impl Replayer<'_> {
         Ok(())
     }
 
+    /// Whether a plant → fsw message at `log_time_ns` opens the next step: it is later than
+    /// the current step's time. A target observation is stamped with its capture time, the
+    /// camera's latency before the step it arrives in, and belongs to that step.
+    fn starts_step(&self, log_time_ns: u64) -> bool {
+        self.tick_time_ns == u64::MAX || log_time_ns > self.tick_time_ns
+    }
+
     fn message(&mut self, m: &MessageRef<'_>) -> Result<ControlFlow<()>, ReviewError> {
         need_meta(self.path, &self.run)?;
         // A stop signal ends the replay between two steps: at the first plant → fsw frame
         // of the next one, before anything of it is fed, compared or copied.
-        let next_step = m.bus_topic().is_some_and(|t| !t.from_fsw()) && m.log_time_ns != self.tick_time_ns;
+        let next_step = m.bus_topic().is_some_and(|t| !t.from_fsw()) && self.starts_step(m.log_time_ns);
         if next_step && self.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
             let last = if self.tick_time_ns == u64::MAX {
                 0
@@ -217,7 +224,7 @@ impl Replayer<'_> {
         let frame =
             wire::frame_message(m.data, &mut frame_buf).map_err(|e| bad_message(self.path, m, e.to_string()))?;
         if !topic.from_fsw() {
-            if m.log_time_ns != self.tick_time_ns {
+            if self.starts_step(m.log_time_ns) {
                 self.unmatched_replayed()?;
                 self.tick_time_ns = m.log_time_ns;
             }

@@ -115,6 +115,23 @@ fn encode_into(msg: &BusMessage, out: &mut Vec<u8>) -> Result<usize, wire::Encod
     encoded
 }
 
+/// The plant's sensors for a flight of `sc` with `seed` under `schedule`: the gyro's
+/// period, and the payload camera (`[plant.target_camera]`, when enabled) looking for the
+/// fsw's landing target (`[fsw.guidance.landing] target_north_m` / `target_east_m`, a
+/// latitude/longitude already resolved to them by the loader): one key places the target
+/// for both, so the camera sees the target the fsw flies to.
+pub(crate) fn sensors_for(sc: &crate::scenario::Scenario, seed: u64, schedule: &TickSchedule) -> Sensors {
+    let mut sensors = Sensors::new(&sc.plant.sensors, seed);
+    schedule.configure(&mut sensors);
+    let target = &sc.fsw.guidance.landing;
+    sensors.set_target_camera(
+        &sc.plant.target_camera,
+        sc.plant.camera.position_from_joint_m,
+        [f64::from(target.target_north_m), f64::from(target.target_east_m)],
+    );
+    sensors
+}
+
 /// Fly `scenario` with `options`; blocks until the run ends.
 pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput, RunError> {
     let wall = Instant::now();
@@ -122,8 +139,7 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
     let sigkill_at = sigkill_at_tick()?;
     let schedule = TickSchedule::for_fsw(&sc.fsw);
     let plant = Plant::new(&sc.plant, &sc.initial, options.seed, schedule.plant_dt_s())?;
-    let mut sensors = Sensors::new(&sc.plant.sensors, options.seed);
-    schedule.configure(&mut sensors);
+    let sensors = sensors_for(sc, options.seed, &schedule);
     let fsw_config = sc.fsw.clone();
     let fsw = Fsw::new(&fsw_config).map_err(RunError::FswConfig)?;
     // The firmware first: a missing QEMU or firmware fails before any file is written.

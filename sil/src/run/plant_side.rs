@@ -107,8 +107,12 @@ impl PlantSide {
         self.schedule
             .plant_messages(&mut self.sensors, &self.plant, self.tick, self.sub, &mut self.msgs);
         if self.sub == 0 {
-            // The plant's truth lacks what only the sensors know: the fix's bias of this tick.
+            // The plant's truth lacks what only the sensors know: the fix's bias of this tick
+            // and the camera's false detections delivered up to it.
             self.truth.nav_fix_bias_ne_m = self.sensors.fix_bias_ne_m();
+            self.truth.target_camera_false_detections = self.sensors.target_camera_false_detections();
+            self.truth.target_in_view = self.sensors.target_in_view(&self.plant);
+            self.truth.target_camera_last_false_seq = self.sensors.target_camera_last_false_seq();
         }
         for m in &self.msgs {
             self.recorder.bus(m);
@@ -231,6 +235,9 @@ impl PlantSide {
         let end = EndRecord {
             final_truth: Truth {
                 nav_fix_bias_ne_m: self.sensors.fix_bias_ne_m(),
+                target_camera_false_detections: self.sensors.target_camera_false_detections(),
+                target_in_view: self.sensors.target_in_view(&self.plant),
+                target_camera_last_false_seq: self.sensors.target_camera_last_false_seq(),
                 ..self.plant.truth()
             },
             touchdown: self.plant.touchdown().map(TouchdownRecord::new),

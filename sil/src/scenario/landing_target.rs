@@ -133,3 +133,29 @@ pub(super) fn resolve(scenario: &mut Scenario) -> Result<(), Violation> {
     l.target_east_m = e as f32;
     Ok(())
 }
+
+/// The on-board camera model of the fix-bias filter (`[fsw.camera_nav] enabled` without
+/// its own `[fsw.camera_nav.camera]`): the calibration and landmark map of the plant's
+/// camera (`[plant.target_camera]`, `[plant.camera] position_from_joint_m`), uploaded as
+/// a mission would, so that one table describes the camera. A scenario that gives
+/// `[fsw.camera_nav.camera]` keeps it (an on-board calibration off the truth).
+pub(super) fn upload_camera_model(scenario: &mut Scenario) {
+    let nav = &mut scenario.fsw.camera_nav;
+    if !nav.enabled || nav.camera.is_some() {
+        return;
+    }
+    let c = &scenario.plant.target_camera;
+    let mut landmarks_ne_m = [[0.0f32; 2]; interfaces::MAX_LANDMARKS];
+    for (to, from) in landmarks_ne_m.iter_mut().zip(&c.landmarks_ne_m) {
+        *to = [from[0] as f32, from[1] as f32];
+    }
+    nav.camera = Some(fsw::nav::camera::CameraModelParams {
+        depression_deg: c.depression_deg as f32,
+        image_width_px: c.image_width_px,
+        image_height_px: c.image_height_px,
+        horizontal_fov_deg: c.horizontal_fov_deg as f32,
+        position_from_joint_m: scenario.plant.camera.position_from_joint_m.map(|v| v as f32),
+        landmarks_ne_m,
+        landmark_count: c.landmarks_ne_m.len().min(interfaces::MAX_LANDMARKS) as u8,
+    });
+}

@@ -117,6 +117,7 @@ pub fn parse(source: &str, origin: ScenarioOrigin) -> Result<LoadedScenario, Sce
     };
     let mut scenario = scenario;
     landing_target::check(&scenario).map_err(value_err)?;
+    landing_target::upload_camera_model(&mut scenario);
     scenario.validate().map_err(value_err)?;
     landing_target::resolve(&mut scenario).map_err(value_err)?;
     // 4. Dispersions, placed at the entry's offending field.

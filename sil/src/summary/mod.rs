@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 mod accumulator;
+mod camera;
 mod estimation;
 #[cfg(test)]
 mod estimation_tests;
@@ -11,6 +12,7 @@ mod landing;
 pub use accumulator::{
     Accumulator, HEADING_CMD_BAND_DEG, SETTLE_TIME_S, VOLTAGE_LIMIT_FRACTION, VOLTAGE_WINDOW_S, YAW_SETTLE_S,
 };
+pub use camera::{AcceptedFalseDetection, CameraFold};
 pub use estimation::{
     logistic_wind_mps, nees6, EstimationSample, EstimationStats, ATTITUDE_SETTLE_S, DENSITY_EARLY_WINDOW_S,
     DENSITY_FINAL_WINDOW_S, NEES_6_BOUNDS_95, PREDICTION_ERROR_FLOOR_MPS,
@@ -112,6 +114,37 @@ pub struct Summary {
     /// \[m\] horizontal bias of the navigation fix at the end of the flight (truth; 0 for
     /// the ideal fix, issue 21).
     pub fix_bias_true_m: f64,
+    /// Frames of the payload camera received by the fsw (`[plant.target_camera]`; 0
+    /// without the camera).
+    pub camera_frames: u64,
+    /// Of those, frames with a detection (`in_view`, false detections included).
+    pub camera_frames_in_view: u64,
+    /// False detections the camera delivered (truth: the final truth record's
+    /// `target_camera_false_detections`).
+    pub false_detections_injected: u32,
+    /// Of those, the ones the fix-bias filter rejected.
+    pub false_detections_rejected: u32,
+    /// The ones it accepted, each with its time, sequence number, innovation and NIS.
+    pub false_detections_accepted: Vec<camera::AcceptedFalseDetection>,
+    /// Share of the final approach (truth records after a `/fsw/landing` message saying
+    /// `Final`) with the landing target inside the camera's image (the truth's geometry);
+    /// null without a final or without the camera.
+    pub target_in_view_final_fraction: Option<f64>,
+    /// \[m\] |b̂| of the fix-bias filter at the end (`[fsw.camera_nav]`; null with it off).
+    pub fix_bias_estimated_m: Option<f64>,
+    /// \[m\] |b̂ − b| at the end (null before the filter's first accepted update).
+    pub fix_bias_error_m: Option<f64>,
+    /// \[m\] |b̂ − b| when the final approach began.
+    pub fix_bias_error_at_final_m: Option<f64>,
+    /// Mean NEES of the bias estimate (2 degrees of freedom; 2 when consistent) since its
+    /// first update.
+    pub fix_bias_nees_mean: Option<f64>,
+    /// Detections the fix-bias filter fused (0 with it off).
+    pub camera_updates_accepted: u32,
+    /// Detections it rejected (gate, or no navigation state at the capture time).
+    pub camera_updates_rejected: u32,
+    /// Times it reopened its covariance after a run of rejections.
+    pub camera_reacquisitions: u32,
     /// [m/s] largest |ground-velocity error| of the on-board estimate.
     pub nav_velocity_error_max_mps: Option<f64>,
     /// \[deg\] largest |canopy heading error| of the on-board estimate.
