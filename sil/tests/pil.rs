@@ -79,6 +79,15 @@ fn the_firmware_flies_a_whole_landing_site_descent_frame_for_frame_as_the_sil() 
     pil_flies_as_the_sil("landing_site", 20_000.0);
 }
 
+/// Issue 21: a whole `landing_site_camera` descent (the biased fix, the camera's
+/// observations, the fix-bias filter and the pointing law on the reaction wheels) in PIL
+/// and SIL, every message identical.
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware (make fsw-firmware); make pil-test runs it"]
+fn the_firmware_flies_a_whole_landing_site_camera_descent_frame_for_frame_as_the_sil() {
+    pil_flies_as_the_sil("landing_site_camera", 20_000.0);
+}
+
 /// Fly `name` for `max_time_s` (or to touchdown) in SIL and in PIL: the same summary, every
 /// message of both logs identical, and `sil replay` of the PIL log identical.
 fn pil_flies_as_the_sil(name: &str, max_time_s: f64) {
