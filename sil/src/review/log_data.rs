@@ -120,6 +120,10 @@ pub struct FlightData {
     pub landing: Vec<interfaces::LandingTelemetry>,
     /// Motor telemetry (pulley angles, currents).
     pub motor: Vec<interfaces::MotorTelemetry>,
+    /// The payload camera's target observations (`[plant.target_camera]` only).
+    pub target_observations: Vec<interfaces::TargetObservation>,
+    /// The fix-bias filter's updates (`[fsw.camera_nav]` only).
+    pub camera_nav: Vec<interfaces::CameraNavTelemetry>,
     /// The end-of-flight record (`None` for a log cut short).
     pub end: Option<EndRecord>,
     /// The summary computed from the log.
@@ -140,6 +144,8 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
         atmosphere: Vec::new(),
         landing: Vec::new(),
         motor: Vec::new(),
+        target_observations: Vec::new(),
+        camera_nav: Vec::new(),
         end: None,
         summary: s.summary,
         damage: s.damage,
@@ -157,6 +163,8 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
                     BusMessage::Atmosphere(a) => data.atmosphere.push(a),
                     BusMessage::Landing(l) => data.landing.push(l),
                     BusMessage::Motor(mt) => data.motor.push(mt),
+                    BusMessage::TargetObservation(o) => data.target_observations.push(o),
+                    BusMessage::CameraNav(c) => data.camera_nav.push(c),
                     _ => {}
                 }
             } else if m.topic == TRUTH_TOPIC {

@@ -1,5 +1,6 @@
 //! The figures of one recorded flight.
 
+mod camera;
 mod landing;
 mod systems;
 mod track;
@@ -19,7 +20,9 @@ use crate::scenario::{self, ScenarioOrigin};
 /// each as `NAME.png` and `NAME.svg`: `ground_track`, `landing_ground_track` (guidance
 /// mode `landing_site` only), `trajectory_3d`,
 /// `altitude_velocity`, `alpha_beta`, `heading`, `delta_a`, `line_tension`,
-/// `supply_power`, `camera_pointing`, `wind`, `density`. A figure whose data the flight
+/// `supply_power`, `camera_pointing`, `target_camera` (the payload camera's image-plane
+/// track of the target and the fix-bias estimate; `[plant.target_camera]` only), `wind`,
+/// `density`. A figure whose data the flight
 /// does not have is listed in [`PlotReport::skipped`] instead.
 pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
     let mut inputs = Inputs::new();
@@ -45,6 +48,7 @@ pub fn plot_log(log: &Path, out_dir: &Path) -> Result<PlotReport, PlotError> {
         flight.line_tension(),
         flight.supply_power(),
         flight.camera_pointing(),
+        flight.target_camera(),
         flight.wind(),
         flight.density(),
     ];
