@@ -212,3 +212,73 @@ fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
     assert!(get("miss_cep90_m") < 250.0);
     assert!(get("miss_p95_m") <= 300.0);
 }
+
+/// Issue 21: 200 runs of `landing_site_dispersed_biased_fix` (the draws of
+/// `landing_site_dispersed` plus a 300 m 1-σ fix bias per axis, camera off): the fix bias
+/// decides the miss. The radial bias of two 300 m axes has a median of 300·√(2 ln 2) =
+/// 353 m; the campaign's CEP50 is of that order (session 20: 376 m, CEP90 707 m, P95
+/// 828 m), where the ideal fix's is 76 m.
+#[test]
+#[ignore = "200 whole descents, ≈ 10 min on 2 cores: make test-campaigns"]
+fn with_a_biased_fix_and_no_camera_the_dispersed_cep50_is_the_bias() {
+    let dir = tempfile::tempdir().unwrap();
+    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+    let agg = system_tests::campaign(
+        &builtin("landing_site_dispersed_biased_fix"),
+        0,
+        200,
+        jobs,
+        dir.path(),
+        true,
+    );
+    let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
+    eprintln!(
+        "biased fix: CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m; {} retargeted",
+        get("miss_cep50_m"),
+        get("miss_cep90_m"),
+        get("miss_p95_m"),
+        get("miss_max_m"),
+        get("runs_retargeted"),
+    );
+    assert_eq!(get("runs_with_miss"), 200.0);
+    let median_bias_m = 300.0 * (2.0 * std::f64::consts::LN_2).sqrt();
+    let ratio = get("miss_cep50_m") / median_bias_m;
+    assert!((0.7..1.4).contains(&ratio), "CEP50 / median bias = {ratio}");
+    // Far from the ideal fix's 76 m.
+    assert!(get("miss_cep50_m") > 3.0 * 76.0);
+}
+
+/// Issue 21: 200 runs of `landing_site_dispersed_camera` (the same draws, the biased fix
+/// and the payload camera fused by the fix-bias filter): CEP50 within 1.5× and P95 within
+/// 2× of the ideal fix's campaign (session 18: CEP50 76 m, P95 286 m; session 20 with the
+/// camera: CEP50 105 m, CEP90 302 m, P95 326 m, max 788 m). Runs retargeted away from an
+/// unreachable target never see it and keep their bias (up to 781 m from their points).
+#[test]
+#[ignore = "200 whole descents, ≈ 7 min on 2 cores: make test-campaigns"]
+fn with_the_camera_the_dispersed_campaign_lands_as_on_the_ideal_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+    let agg = system_tests::campaign(
+        &builtin("landing_site_dispersed_camera"),
+        0,
+        200,
+        jobs,
+        dir.path(),
+        true,
+    );
+    let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
+    eprintln!(
+        "camera: CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m; {} retargeted, {} within 1 km",
+        get("miss_cep50_m"),
+        get("miss_cep90_m"),
+        get("miss_p95_m"),
+        get("miss_max_m"),
+        get("runs_retargeted"),
+        get("runs_within_1km"),
+    );
+    assert_eq!(get("runs_with_miss"), 200.0);
+    assert!(get("runs_within_1km") + get("runs_retargeted") >= 200.0);
+    assert!(get("miss_cep50_m") < 1.5 * 76.0);
+    assert!(get("miss_p95_m") < 2.0 * 286.0);
+    assert!(get("miss_max_m") < 1000.0);
+}

@@ -5,6 +5,7 @@ pub mod actuators;
 pub mod attitude;
 pub mod camera;
 pub mod environment;
+pub mod faults;
 pub mod model;
 pub mod params;
 pub mod plant;

@@ -11,6 +11,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::faults::{FaultSpec, SensorFaults};
 use crate::params::{SensorParams, TargetCameraParams};
 use crate::plant::{rng_for, Plant, RngStream};
 use crate::target_camera::TargetCamera;
@@ -143,6 +144,8 @@ pub struct Sensors {
     seq: Seq,
     /// \[s\] period between two payload gyro samples (the noise of 12.23–12.24 scales with it).
     gyro_period_s: f64,
+    /// The scenario's sensor faults (`None`: none; issue 22).
+    faults: Option<SensorFaults>,
 }
 
 impl Sensors {
@@ -160,7 +163,38 @@ impl Sensors {
             seed,
             seq: Seq::default(),
             gyro_period_s: 1.0 / f64::from(GYRO_RATE_HZ),
+            faults: None,
         }
+    }
+
+    /// Fly the sensor faults among `faults` (the scenario's `[[fault]]` tables, checked
+    /// with [`crate::faults::validate_all`]; the others are not the sensors'), on their own
+    /// random stream. `planet_radius_m` moves a faulty fix's latitude and longitude with
+    /// its position; `camera` is the payload camera's (`[plant.target_camera]`: its pixel
+    /// noise and image). Call after [`Sensors::set_gyro_rate_hz`] (the noise a `noise`
+    /// fault multiplies is the gyro's at its rate).
+    pub fn set_faults(&mut self, faults: &[FaultSpec], planet_radius_m: f64, camera: &TargetCameraParams) {
+        self.faults = SensorFaults::new(
+            faults,
+            &self.params,
+            self.gyro_period_s,
+            planet_radius_m,
+            rng_for(self.seed, RngStream::SensorFaults),
+        );
+        if let Some(f) = &mut self.faults {
+            f.set_camera(
+                camera.pixel_sigma_px,
+                camera.image_width_px,
+                camera.image_height_px,
+                self.params.perfect_sensors,
+            );
+        }
+    }
+
+    /// The sensor faults, when the scenario has any (their counters).
+    #[must_use]
+    pub fn faults(&self) -> Option<&SensorFaults> {
+        self.faults.as_ref()
     }
 
     /// \[m\] [North, East] bias of the navigation fix now (truth; zero unless
@@ -217,11 +251,22 @@ impl Sensors {
     /// loop, where the runner also calls [`Sensors::sample_gyro`] on each attitude sub-tick.
     pub fn set_gyro_rate_hz(&mut self, rate_hz: u32) {
         self.gyro_period_s = 1.0 / f64::from(rate_hz.max(1));
+        if let Some(f) = &mut self.faults {
+            f.set_noise(&self.params, self.gyro_period_s);
+        }
     }
 
     /// Append to `out` one payload gyro sample at `time_us` from the plant's current state
     /// (eq. 12.23–12.24 over the gyro period).
     pub fn sample_gyro(&mut self, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
+        let from = out.len();
+        self.push_gyro(time_us, plant, out);
+        if let Some(f) = &mut self.faults {
+            f.apply(time_us, out, from, false);
+        }
+    }
+
+    fn push_gyro(&mut self, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
         let omega = plant.state().omega_payload_body_radps;
         let m = if self.params.perfect_sensors {
             omega
@@ -243,9 +288,17 @@ impl Sensors {
     /// plant's current state. Each stream is due when `tick` is a multiple of its period
     /// in ticks (see `interfaces::rates`).
     pub fn sample(&mut self, tick: u64, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
+        let from = out.len();
+        self.sample_sensors(tick, time_us, plant, out);
+        if let Some(f) = &mut self.faults {
+            f.apply(time_us, out, from, true);
+        }
+    }
+
+    fn sample_sensors(&mut self, tick: u64, time_us: u64, plant: &Plant, out: &mut Vec<BusMessage>) {
         let due = |rate: u32| tick.is_multiple_of(u64::from(ticks_per_sample(rate)));
         if due(GYRO_RATE_HZ) {
-            self.sample_gyro(time_us, plant, out);
+            self.push_gyro(time_us, plant, out);
         }
         let s = plant.state();
         let d = plant.diagnostics();

@@ -75,6 +75,8 @@ pub struct FlightFold {
     telemetry: Option<FswTelemetry>,
     nav: Option<NavTelemetry>,
     atmosphere: Option<AtmosphereTelemetry>,
+    /// Injected faults that have begun (`/faults/injected` starts and instant faults).
+    faults_injected: u32,
 }
 
 impl FlightFold {
@@ -96,6 +98,15 @@ impl FlightFold {
             telemetry: None,
             nav: None,
             atmosphere: None,
+            faults_injected: 0,
+        }
+    }
+
+    /// Take one start or end of an injected fault (`/faults/injected`).
+    pub fn fault(&mut self, event: &plant::faults::FaultEvent) {
+        use plant::faults::FaultEventKind;
+        if matches!(event.event, FaultEventKind::Start | FaultEventKind::Happened) {
+            self.faults_injected += 1;
         }
     }
 
@@ -253,6 +264,7 @@ impl FlightFold {
             camera_updates_accepted: self.camera.last_nav().map_or(0, |c| c.updates_accepted),
             camera_updates_rejected: self.camera.last_nav().map_or(0, |c| c.updates_rejected),
             camera_reacquisitions: self.camera.last_nav().map_or(0, |c| c.reacquisitions),
+            faults_injected: self.faults_injected,
             nav_velocity_error_max_mps: nav_v,
             nav_heading_error_max_deg: nav_h,
             nav_nees_mean: nees_mean,

@@ -67,6 +67,33 @@ fn document(title: &str, description: &str, body: Json) -> Json {
     doc
 }
 
+/// JSON Schema of the `/faults/injected` records (`plant::faults::FaultEvent`).
+#[must_use]
+pub fn fault_event_schema() -> Json {
+    use plant::faults::{FaultComponent, FaultEvent, FaultEventKind, FaultKind};
+    let sample = FaultEvent {
+        time_s: 0.0,
+        index: 0,
+        component: FaultComponent::NavFix,
+        kind: FaultKind::Off,
+        event: FaultEventKind::Start,
+        parameter: 0.0,
+    };
+    let mut body = schema_of(&serde_json::to_value(&sample).unwrap_or(Json::Null));
+    let names = |v: Vec<&str>| Json::Array(v.into_iter().map(|s| Json::String(s.to_owned())).collect());
+    if let Some(props) = body.get_mut("properties") {
+        props["component"] = json!({"enum": names(FaultComponent::ALL.iter().map(|c| c.name()).collect())});
+        props["event"] = json!({"enum": ["start", "end", "happened"]});
+        props["kind"] = json!({"type": "string"});
+        props["index"] = json!({"type": "integer", "minimum": 0});
+    }
+    document(
+        "sil.FaultEvent",
+        "A start or end of an injected fault (a scenario's [[fault]] table `index`); `parameter` is its value, factor, ticks or probability (0 without one)",
+        body,
+    )
+}
+
 /// JSON Schema of the plant truth records.
 #[must_use]
 pub fn truth_schema() -> Json {

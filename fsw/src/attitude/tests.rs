@@ -1,6 +1,8 @@
 //! The attitude law's discrete design checked: pole radii of the thesis' and our gains,
 //! disturbance rejection, signs, saturation, non-finite inputs.
 
+#![allow(clippy::unwrap_used)]
+
 use super::*;
 
 /// The PD core of the law for `p`.

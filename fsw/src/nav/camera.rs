@@ -542,7 +542,7 @@ impl FixBiasFilter {
         );
         let r_cam = p + t_b.transpose() * self.p_cam_body_m;
         let pc = m * (l - r_cam);
-        if !(pc.z > 1.0) {
+        if pc.z.is_nan() || pc.z <= 1.0 {
             return None;
         }
         let (x, y, z) = (pc.x, pc.y, pc.z);

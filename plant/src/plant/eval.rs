@@ -109,10 +109,17 @@ impl Plant {
             return Ok(self.point_mass_eval(x, wind));
         }
         let act = &p.actuators;
-        let deflection = [
+        let faults = &self.actuator_faults;
+        let mut deflection = [
             act.effective_deflection_m(x.pulley_angle_rad[LEFT]),
             act.effective_deflection_m(x.pulley_angle_rad[RIGHT]),
         ];
+        // A slack line deflects nothing (issue 22).
+        for side in [LEFT, RIGHT] {
+            if faults.slack[side] {
+                deflection[side] = 0.0;
+            }
+        }
         let (delta_a_m, delta_s_m) = if act.ideal_actuators {
             (self.held.delta_a_m, self.held.delta_s_m)
         } else {
@@ -159,7 +166,12 @@ impl Plant {
                     &t_b,
                 );
                 let e = act.applied_voltage_v(self.held.supply_voltage_v[side]);
-                let (di, dw, dth) = act.motor_derivatives(x.motor_current_a[side], x.pulley_rate_radps[side], e, f);
+                let (di, dw, dth) = if faults.any() {
+                    motor_derivatives_with_faults(act, faults, side, x, e, f)
+                } else {
+                    act.motor_derivatives(x.motor_current_a[side], x.pulley_rate_radps[side], e, f)
+                };
+                let f = if faults.slack[side] { 0.0 } else { f };
                 dx[20 + side] = di;
                 dx[22 + side] = dw;
                 dx[24 + side] = dth;
@@ -184,4 +196,33 @@ impl Plant {
         let (k4, _) = self.eval(t + h, &State::from_vector(&(v0 + k3 * h)))?;
         Ok(State::from_vector(&(v0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0))))
     }
+}
+
+/// The motor derivatives of `side` (11.17–11.21) under `faults`: a slack line loads the
+/// pulley with no tension; a stuck pulley neither turns nor accelerates (its current still
+/// follows the voltage, stalled); an open circuit carries no current and gives no torque;
+/// a weak motor gives `torque_factor` of its torque.
+fn motor_derivatives_with_faults(
+    act: &crate::actuators::ActuatorParams,
+    faults: &crate::faults::ActuatorFaults,
+    side: usize,
+    x: &State,
+    supply_v: f64,
+    tension_n: f64,
+) -> (f64, f64, f64) {
+    let tension_n = if faults.slack[side] { 0.0 } else { tension_n };
+    let (current_a, rate_radps) = (x.motor_current_a[side], x.pulley_rate_radps[side]);
+    if faults.open[side] {
+        let dw = (-act.pulley_radius_m * tension_n - act.damping_nms_per_rad * rate_radps) / act.inertia_kg_m2;
+        let dth = if faults.stuck[side] { 0.0 } else { rate_radps };
+        return (0.0, if faults.stuck[side] { 0.0 } else { dw }, dth);
+    }
+    let (di, _, _) = act.motor_derivatives(current_a, rate_radps, supply_v, tension_n);
+    if faults.stuck[side] {
+        return (di, 0.0, 0.0);
+    }
+    let dw = (-act.pulley_radius_m * tension_n + faults.torque_factor[side] * act.motor_constant * current_a
+        - act.damping_nms_per_rad * rate_radps)
+        / act.inertia_kg_m2;
+    (di, dw, rate_radps)
 }

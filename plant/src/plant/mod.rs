@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 
 use crate::actuators::LineGeometry;
 use crate::attitude::AttitudeActuatorKind;
+use crate::faults::ActuatorFaults;
 use crate::model::{Diagnostics, Model, State};
 use crate::params::{Dynamics, InitialState, ParamError, PlantParams};
 use crate::wind::GustProcess;
@@ -66,6 +67,8 @@ pub struct Plant {
     /// \[rad\] bank angle φ_a of the point mass, held over a step: the profile's value at
     /// the step's start (like every input); zero for the 9-DOF model.
     point_mass_bank_rad: f64,
+    /// Motor and line faults in force (issue 22; [`Plant::set_actuator_faults`]).
+    actuator_faults: ActuatorFaults,
 }
 
 impl Plant {
@@ -125,6 +128,7 @@ impl Plant {
             payload_rate_peak_radps: Vector3::zeros(),
             step_end_eval: None,
             point_mass_bank_rad: params.point_mass.bank_rad(0.0),
+            actuator_faults: ActuatorFaults::NONE,
         };
         if params.dynamics == Dynamics::PointMass {
             // The point mass starts in the wind axes of its initial velocity.
@@ -172,6 +176,33 @@ impl Plant {
     #[must_use]
     pub fn touchdown(&self) -> Option<&Touchdown> {
         self.touchdown.as_ref()
+    }
+
+    /// Motor and line faults in force from now on (issue 22: the runner sets the faults
+    /// of the scenario active at each tick, [`ActuatorFaults::at`]). A pulley that seizes
+    /// stops at once (ω = 0); a motor whose circuit opens carries no current from now on.
+    /// Without a change this does nothing.
+    pub fn set_actuator_faults(&mut self, faults: ActuatorFaults) {
+        if faults == self.actuator_faults {
+            return;
+        }
+        for side in [crate::actuators::LEFT, crate::actuators::RIGHT] {
+            if faults.stuck[side] && !self.actuator_faults.stuck[side] {
+                self.state.pulley_rate_radps[side] = 0.0;
+            }
+            if faults.open[side] && !self.actuator_faults.open[side] {
+                self.state.motor_current_a[side] = 0.0;
+            }
+        }
+        self.actuator_faults = faults;
+        // The cached evaluation holds the old equations.
+        self.step_end_eval = None;
+    }
+
+    /// The motor and line faults in force.
+    #[must_use]
+    pub fn actuator_faults(&self) -> &ActuatorFaults {
+        &self.actuator_faults
     }
 
     /// Set the inputs held from now on.

@@ -22,6 +22,10 @@ pub enum RngStream {
     NavFixBias = 6,
     /// Payload camera's target detections (misses, false detections, pixel noise).
     TargetCamera = 7,
+    /// Injected sensor faults' random effects (`intermittent`, `noise`, `garbage`).
+    SensorFaults = 8,
+    /// Injected bus faults (frames dropped, duplicated, bit-flipped; the sil's).
+    BusFaults = 9,
 }
 
 /// A ChaCha8 generator for `stream` of run `seed`.

@@ -15,6 +15,8 @@
 //! - Channel [`TRUTH_TOPIC`] (id 2): plant truth at `TRUTH_LOG_RATE_HZ` as JSON (exact
 //!   f64 round trip), and [`END_TOPIC`] (id 3): one [`crate::fold::EndRecord`] (final
 //!   truth, touchdown) as JSON, last.
+//! - Channel [`FAULTS_TOPIC`]: each start and end of an injected fault
+//!   (`plant::faults::FaultEvent`, JSON with its schema), when the scenario has faults.
 //! - Metadata record `summary` ([`SUMMARY_NAME`]), written by [`LogWriter::write_summary`]
 //!   at the end of the run.
 //!
@@ -75,6 +77,9 @@ pub const BUS_ENCODING: &str = "postcard";
 pub const TRUTH_TOPIC: &str = "/plant/truth";
 /// Channel of the end-of-flight record.
 pub const END_TOPIC: &str = "/plant/end";
+/// Channel of the injected faults' starts and ends (`plant::faults::FaultEvent` as JSON;
+/// added with the first event, so a flight without faults has none).
+pub const FAULTS_TOPIC: &str = "/faults/injected";
 /// Schema name of the end-of-flight channel.
 pub const END_SCHEMA_NAME: &str = "sil::fold::EndRecord";
 /// Schema name of the truth channel.

@@ -51,7 +51,12 @@ pub fn export_csv(path: &Path, dir: &Path) -> Result<ExportReport, ReviewError> 
                 let file = dir.join(name);
                 guard.claim("--csv", &file).map_err(|e| out_err(&file, &e.reason()))?;
                 let mut w = csv::Writer::from_path(&file).map_err(|e| out_err(&file, &e))?;
-                let columns: Vec<String> = leaves.iter().map(|(k, _)| k.clone()).collect();
+                // A record's own `time_s` (a fault event's) is the log time's column.
+                let columns: Vec<String> = leaves
+                    .iter()
+                    .map(|(k, _)| k.clone())
+                    .filter(|k| k != "time_s")
+                    .collect();
                 let mut header = vec!["time_s".to_owned()];
                 header.extend(columns.iter().cloned());
                 w.write_record(&header).map_err(|e| out_err(&file, &e))?;

@@ -51,6 +51,10 @@ pub fn summary_from_log(path: &Path) -> Result<LogSummary, ReviewError> {
                         serde_json::from_slice(m.data).map_err(|e| bad_message(path, &m, e.to_string()))?;
                     fold.truth(&t);
                     last_truth = Some(t);
+                } else if m.topic == log::FAULTS_TOPIC {
+                    let e: plant::faults::FaultEvent =
+                        serde_json::from_slice(m.data).map_err(|e| bad_message(path, &m, e.to_string()))?;
+                    fold.fault(&e);
                 } else if m.topic == END_TOPIC {
                     end = Some(serde_json::from_slice(m.data).map_err(|e| bad_message(path, &m, e.to_string()))?);
                 }
@@ -124,6 +128,8 @@ pub struct FlightData {
     pub target_observations: Vec<interfaces::TargetObservation>,
     /// The fix-bias filter's updates (`[fsw.camera_nav]` only).
     pub camera_nav: Vec<interfaces::CameraNavTelemetry>,
+    /// Starts and ends of the injected faults (`/faults/injected`; none without faults).
+    pub faults: Vec<plant::faults::FaultEvent>,
     /// The end-of-flight record (`None` for a log cut short).
     pub end: Option<EndRecord>,
     /// The summary computed from the log.
@@ -146,6 +152,7 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
         motor: Vec::new(),
         target_observations: Vec::new(),
         camera_nav: Vec::new(),
+        faults: Vec::new(),
         end: None,
         summary: s.summary,
         damage: s.damage,
@@ -167,6 +174,9 @@ pub fn load_flight(path: &Path) -> Result<FlightData, ReviewError> {
                     BusMessage::CameraNav(c) => data.camera_nav.push(c),
                     _ => {}
                 }
+            } else if m.topic == log::FAULTS_TOPIC {
+                data.faults
+                    .push(serde_json::from_slice(m.data).map_err(|e| bad_message(path, &m, e.to_string()))?);
             } else if m.topic == TRUTH_TOPIC {
                 data.truth
                     .push(serde_json::from_slice(m.data).map_err(|e| bad_message(path, &m, e.to_string()))?);

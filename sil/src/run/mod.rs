@@ -129,6 +129,7 @@ pub(crate) fn sensors_for(sc: &crate::scenario::Scenario, seed: u64, schedule: &
         sc.plant.camera.position_from_joint_m,
         [f64::from(target.target_north_m), f64::from(target.target_east_m)],
     );
+    sensors.set_faults(&sc.fault, sc.plant.environment.planet_radius_m, &sc.plant.target_camera);
     sensors
 }
 
@@ -191,7 +192,15 @@ pub fn run(scenario: &LoadedScenario, options: &RunOptions) -> Result<RunOutput,
         bar: bar.clone(),
     };
 
-    let mut plant_side = PlantSide::new(plant, sensors, schedule, max_ticks, stop_at_touchdown, recorder);
+    let mut plant_side = PlantSide::new(
+        plant,
+        sensors,
+        schedule,
+        max_ticks,
+        stop_at_touchdown,
+        recorder,
+        &sc.fault,
+    );
     plant_side.stop = options.stop.clone();
     plant_side.sigkill_at_tick = sigkill_at;
     let fsw_side = endpoint;

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use interfaces::rates::{ATTITUDE_FAST_DT_US, FSW_DT_US, TRUTH_LOG_RATE_HZ};
 use interfaces::wire::{self, MAX_FRAME_LEN};
 use interfaces::BusMessage;
+use plant::faults::{ActuatorFaults, FaultEvent, FaultSpec, FaultTimeline};
 use plant::{Plant, Sensors, Truth};
 
 use super::recorder::{Recorder, RECORD_BATCH_TICKS};
@@ -45,6 +46,12 @@ pub(super) struct PlantSide {
     /// Fault injection of the crash tests ([`SIGKILL_AT_TICK_ENV`]): the tick at which the
     /// process kills itself.
     pub(super) sigkill_at_tick: Option<u64>,
+    /// The scenario's `[[fault]]` tables (issue 22): the sensors apply theirs; the motor
+    /// and line faults are set on the plant at each tick where a fault starts or ends.
+    faults: Vec<FaultSpec>,
+    timeline: FaultTimeline,
+    /// This tick's fault starts and ends (a buffer kept between ticks).
+    fault_events: Vec<FaultEvent>,
 }
 
 /// Fault injection for the crash tests: when this environment variable holds a tick
@@ -77,6 +84,7 @@ impl PlantSide {
         max_ticks: u64,
         stop_at_touchdown: bool,
         recorder: Recorder,
+        faults: &[FaultSpec],
     ) -> Self {
         let fold = FlightFold::new(plant.model().params());
         let truth = plant.truth();
@@ -96,12 +104,36 @@ impl PlantSide {
             stop: None,
             interrupted: false,
             sigkill_at_tick: None,
+            faults: faults.to_vec(),
+            timeline: FaultTimeline::new(faults),
+            fault_events: Vec::new(),
+        }
+    }
+
+    /// The faults starting and ending at this tick: recorded, and the motor and line
+    /// faults set on the plant (before the tick's sensors sample it).
+    fn advance_faults(&mut self) {
+        if self.timeline.is_empty() {
+            return;
+        }
+        let time_s = self.exchange_time_us() as f64 * 1e-6;
+        self.fault_events.clear();
+        self.timeline.advance(time_s, &mut self.fault_events);
+        if self.fault_events.is_empty() {
+            return;
+        }
+        self.plant.set_actuator_faults(ActuatorFaults::at(&self.faults, time_s));
+        for e in &self.fault_events {
+            tracing::info!(time_s = e.time_s, index = e.index, component = e.component.name(), kind = e.kind.name(), event = ?e.event, "fault");
+            self.recorder.fault(e);
+            self.fold.fault(e);
         }
     }
 
     /// Step 1 of an exchange: the sensors due at its time and its boundary, recorded.
     pub(super) fn outgoing_messages(&mut self) -> &[BusMessage] {
         if self.sub == 0 {
+            self.advance_faults();
             self.truth = self.plant.truth();
         }
         self.schedule

@@ -3,6 +3,7 @@
 
 use crossbeam_channel::{Receiver, Sender};
 use interfaces::BusMessage;
+use plant::faults::FaultEvent;
 use plant::Truth;
 
 use super::RunError;
@@ -23,6 +24,7 @@ enum Item {
     Bus(BusMessage),
     Truth(u64, Box<Truth>),
     End(u64, Box<EndRecord>),
+    Fault(Box<FaultEvent>),
 }
 
 /// The items of `RECORD_BATCH_TICKS` ticks, in bus order.
@@ -51,6 +53,12 @@ impl Recorder {
     pub(super) fn truth(&mut self, time_us: u64, truth: &Truth) {
         if self.tx.is_some() {
             self.batch.items.push(Item::Truth(time_us, Box::new(*truth)));
+        }
+    }
+
+    pub(super) fn fault(&mut self, event: &FaultEvent) {
+        if self.tx.is_some() {
+            self.batch.items.push(Item::Fault(Box::new(event.clone())));
         }
     }
 
@@ -89,6 +97,9 @@ impl Recorder {
 /// failure, the error and the flight time of the item it failed on.
 pub(super) fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Result<LogWriter, RunError> {
     let mut truth_seq = 0u32;
+    // The /faults/injected channel, added with the first fault event (a log without
+    // faults has none: its bytes are those of a build without fault injection).
+    let (mut faults_channel, mut fault_seq) = (None, 0u32);
     let at = |time_us: u64| {
         move |source| RunError::LogAt {
             time_s: time_us as f64 * 1e-6,
@@ -111,6 +122,24 @@ pub(super) fn recorder_thread(mut writer: LogWriter, rx: &Receiver<Batch>) -> Re
                         .and_then(|()| json.truth(&mut writer, *t_us, truth.as_ref()));
                     truth_seq = truth_seq.wrapping_add(1);
                     w
+                }
+                Item::Fault(event) => {
+                    time_us = (event.time_s * 1e6).round() as u64;
+                    let w = match faults_channel {
+                        Some(c) => Ok(c),
+                        None => writer.add_json_channel(
+                            crate::log::FAULTS_TOPIC,
+                            "sil.FaultEvent",
+                            &crate::foxglove::fault_event_schema(),
+                        ),
+                    };
+                    w.and_then(|c| {
+                        faults_channel = Some(c);
+                        let bytes = serde_json::to_vec(event.as_ref()).map_err(|source| writer.json_error(source))?;
+                        let seq = fault_seq;
+                        fault_seq = fault_seq.wrapping_add(1);
+                        writer.write_json_bytes(c, time_us, seq, &bytes)
+                    })
                 }
                 Item::End(t_us, end) => {
                     time_us = *t_us;

@@ -51,6 +51,12 @@ pub enum ScenarioErrorKind {
         /// Which entry (0-based `index`), its key, what is wrong and how to fix it.
         error: Box<crate::dispersion::DispersionError>,
     },
+    /// A `[[fault]]` entry is wrong: a kind its component cannot have, a missing or
+    /// out-of-range parameter, one it does not take.
+    Fault {
+        /// Which entry (0-based `index`), which field, what is wrong and how to fix it.
+        error: Box<plant::faults::FaultError>,
+    },
 }
 
 impl fmt::Display for ScenarioError {
@@ -120,6 +126,14 @@ impl fmt::Display for ScenarioError {
                 "dispersion #{} (key `{}`): {}\n  = help: {}",
                 error.index + 1,
                 error.key,
+                error.message,
+                error.help
+            ),
+            ScenarioErrorKind::Fault { error } => write!(
+                f,
+                "fault #{} (`{}`): {}\n  = help: {}",
+                error.index + 1,
+                error.field,
                 error.message,
                 error.help
             ),

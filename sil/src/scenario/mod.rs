@@ -14,13 +14,14 @@
 //! [fsw]                      # FswSection = fsw::FswConfig, every key optional
 //! [stop]                     # StopRule, every key optional
 //! [[dispersion]]             # optional, repeated: Monte Carlo dispersions (crate::dispersion)
+//! [[fault]]                  # optional, repeated: injected faults (plant::faults::FaultSpec)
 //! ```
 //!
 //! [`parse`] checks the syntax, the schema (unknown keys, types), then every range
 //! (`PlantParams::validate`, `InitialState::validate`, `FswConfig::validate`,
 //! [`StopRule::validate`]; a landing target given by latitude/longitude is checked before
 //! and converted to North/East after, see [`lat_lon_to_north_east_m`]) and finally the dispersions (keys exist and are numeric, laws
-//! complete: [`crate::dispersion::resolve_all`]). Each error names the file, the 1-based
+//! complete: [`crate::dispersion::resolve_all`]) and the faults ([`plant::faults::validate_all`]). Each error names the file, the 1-based
 //! line and column, what is wrong and how to fix it. `sil run` flies the nominal values:
 //! only `sil monte-carlo` applies the dispersions.
 
@@ -67,6 +68,11 @@ pub struct Scenario {
     /// applied only by `sil monte-carlo` (see [`crate::dispersion`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dispersion: Vec<Dispersion>,
+    /// The `[[fault]]` array of tables: injected faults (issue 22, docs/faults.md),
+    /// checked on load ([`plant::faults::validate_all`]), flown by `sil run` and
+    /// `sil monte-carlo` alike.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fault: Vec<plant::faults::FaultSpec>,
 }
 
 /// The `[scenario]` table.

@@ -8,7 +8,13 @@ use toml::Spanned;
 /// Span of field `field` of entry `index` of the `[[dispersion]]` array (its value), else
 /// of the entry, else of the array.
 pub(super) fn dispersion_span(doc: &DeTable<'_>, index: usize, field: &str) -> Option<Range<usize>> {
-    let array = doc.get("dispersion")?;
+    array_entry_span(doc, "dispersion", index, field)
+}
+
+/// Span of field `field` of entry `index` of the array of tables `array` (its value), else
+/// of the entry, else of the array.
+pub(super) fn array_entry_span(doc: &DeTable<'_>, array: &str, index: usize, field: &str) -> Option<Range<usize>> {
+    let array = doc.get(array)?;
     let DeValue::Array(a) = array.get_ref() else {
         return Some(array.span());
     };

@@ -146,3 +146,74 @@ fn a_target_given_twice_or_by_half_a_position_is_refused() {
         .to_string();
     assert!(bad.contains("target_latitude_deg = 95 is out of range"), "{bad}");
 }
+
+/// A minimal scenario with `faults` after it.
+fn with_faults(faults: &str) -> Result<LoadedScenario, ScenarioError> {
+    let source = format!("[scenario]\nname = \"t\"\ndescription = \"faults\"\n\n{faults}");
+    parse(&source, ScenarioOrigin::File(PathBuf::from("t.toml")))
+}
+
+#[test]
+fn fault_tables_are_read_and_each_mistake_is_placed_and_explained() {
+    let sc = with_faults(
+        "[[fault]]\ncomponent = \"motor_left\"\nkind = \"weak\"\nfactor = 0.5\nstart_s = 3000.0\n\n[[fault]]\ncomponent = \"nav_fix\"\nkind = \"off\"\nstart_s = 10.0\nduration_s = 5.0\n",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let f = &sc.scenario.fault;
+    assert_eq!(f.len(), 2);
+    assert_eq!(
+        (f[0].component, f[0].kind, f[0].factor, f[0].duration_s),
+        (
+            plant::faults::FaultComponent::MotorLeft,
+            plant::faults::FaultKind::Weak,
+            Some(0.5),
+            None
+        )
+    );
+    // A kind the component cannot have, at its line.
+    let e = with_faults("[[fault]]\ncomponent = \"gyro\"\nkind = \"slack\"\nstart_s = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("t.toml:7:8: fault #1 (`kind`): a gyro cannot fail as \"slack\""),
+        "{e}"
+    );
+    assert!(e.contains("help: use one of \"off\", \"stuck\""), "{e}");
+    // A parameter out of range, in the second table.
+    let e = with_faults(
+        "[[fault]]\ncomponent = \"gyro\"\nkind = \"off\"\nstart_s = 1.0\n[[fault]]\ncomponent = \"nav_fix\"\nkind = \"intermittent\"\nprobability = 2.0\nstart_s = 1.0\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("t.toml:12:15: fault #2 (`probability`): probability = 2 is out of range"),
+        "{e}"
+    );
+    // A missing parameter, placed at its table.
+    let e = with_faults("[[fault]]\ncomponent = \"air_data\"\nkind = \"bias\"\nstart_s = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("fault #1 (`value`): \"bias\" needs `value`"), "{e}");
+    assert!(e.starts_with("t.toml:5:1:"), "{e}");
+    // A bus or fsw fault is checked, then refused: not flown yet.
+    let e = with_faults("[[fault]]\ncomponent = \"fsw\"\nkind = \"reset\"\nstart_s = 10.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("t.toml:6:13: fault #1 (`component`): faults of the fsw are not flown"),
+        "{e}"
+    );
+    let e = with_faults("[[fault]]\ncomponent = \"fsw\"\nkind = \"reset\"\nstart_s = 10.0\nduration_s = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("(`duration_s`): a reset happens at start_s"), "{e}");
+    // A typo in a component or a key is a schema error naming what is allowed.
+    let e = with_faults("[[fault]]\ncomponent = \"motor_lft\"\nkind = \"stuck\"\nstart_s = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("motor_left"), "{e}");
+    let e = with_faults("[[fault]]\ncomponent = \"motor_left\"\nkind = \"stuck\"\nstart = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("start_s"), "{e}");
+}

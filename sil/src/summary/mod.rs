@@ -145,6 +145,10 @@ pub struct Summary {
     pub camera_updates_rejected: u32,
     /// Times it reopened its covariance after a run of rejections.
     pub camera_reacquisitions: u32,
+    /// Faults injected (`[[fault]]` tables that began before the end of the flight; the
+    /// `/faults/injected` channel lists their starts and ends). Older logs: 0.
+    #[serde(default)]
+    pub faults_injected: u32,
     /// [m/s] largest |ground-velocity error| of the on-board estimate.
     pub nav_velocity_error_max_mps: Option<f64>,
     /// \[deg\] largest |canopy heading error| of the on-board estimate.
