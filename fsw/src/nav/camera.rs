@@ -24,9 +24,14 @@
 //! δθ moves the image by f·δθ at the centre, more towards the edges) and the navigation
 //! position's own error at the slant range z.
 //!
-//! **Update.** Extended Kalman: ν = z − h(b̂), S = H·P·Hᵀ + R, NIS = νᵀ·S⁻¹·ν; the
-//! detection is rejected when NIS > `gate_nis` (χ²₂: 13.8 is the 99.9 % point), else
-//! K = P·Hᵀ·S⁻¹, b̂ += K·ν, P = (I − K·H)·P·(I − K·H)ᵀ + K·R·Kᵀ (Joseph form). After
+//! **Update.** Gate of the extended Kalman filter: ν = z − h(b̂), S = H·P·Hᵀ + R,
+//! NIS = νᵀ·S⁻¹·ν; the detection is rejected when NIS > `gate_nis` (χ²₂: 13.8 is the
+//! 99.9 % point). Update of the iterated EKF (at most [`IEKF_ITERATIONS`] linearisations,
+//! Gauss–Newton on the projection): b_{i+1} = b̂ + K_i·(z − h(b_i) − H_i·(b̂ − b_i)),
+//! K_i = P·H_iᵀ·(H_i·P·H_iᵀ + R_i)⁻¹, then P = (I − K·H)·P·(I − K·H)ᵀ + K·R·Kᵀ (Joseph
+//! form) with the last K and H. A single linearisation from a prior σ of 300 m leaves
+//! metres to tens of metres of error where the bias subtends 10–20°, and the collapsed
+//! covariance then rejects every true detection after it. After
 //! `reacquire_after_rejections` rejections in a row the covariance is opened back to the
 //! prior (b̂ kept), so that one accepted false detection cannot lock the filter out of
 //! the true ones.
@@ -46,6 +51,29 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{check, ConfigError};
 use crate::math::rotation_g_to_body;
+
+/// Most linearisations of one detection's iterated-EKF update ([`FixBiasFilter`]'s
+/// `detection`): bounded work per observation.
+pub const IEKF_ITERATIONS: usize = 5;
+
+/// \[m\] The iterated update stops when a linearisation moves b by less than this.
+pub const IEKF_TOLERANCE_M: f32 = 0.05;
+
+/// A landmark's line of sight from one navigation state: M = R_BC·T_B and
+/// p_c(0) = M·(L − r_cam(b = 0)).
+#[derive(Debug, Clone, Copy)]
+struct Sight {
+    m: Matrix3<f32>,
+    pc0: Vector3<f32>,
+}
+
+/// A predicted detection: pixel, Jacobian in b, measurement variance.
+#[derive(Debug, Clone, Copy)]
+struct Prediction {
+    pixel: Vector2<f32>,
+    h: Matrix2<f32>,
+    r: f32,
+}
 
 /// Navigation states kept for the camera's latency: one per fsw tick, 0.63 s at 100 Hz.
 /// An observation captured earlier than that is rejected.
@@ -518,9 +546,49 @@ impl FixBiasFilter {
         (second, 0, true)
     }
 
+    /// The predicted pixel of a landmark along `sight` with the bias `b`, the Jacobian H = ∂h/∂b there and the measurement variance r (module doc);
+    /// `None` when the landmark is behind the camera or predicted more than an image's
+    /// size outside it.
+    fn predict(&self, sight: &Sight, b: Vector2<f32>, pixel_sigma_px: f32) -> Option<Prediction> {
+        // r_cam moves by −[b; 0]: p_c = M·(L − r_cam) = p_c(0) + M·[b; 0].
+        let m = &sight.m;
+        let pc = sight.pc0 + m.column(0) * b.x + m.column(1) * b.y;
+        if pc.z.is_nan() || pc.z <= 1.0 {
+            return None;
+        }
+        let (x, y, z) = (pc.x, pc.y, pc.z);
+        let f = self.focal_px;
+        let pixel = Vector2::new(self.centre_px[0] + f * x / z, self.centre_px[1] + f * y / z);
+        // A landmark predicted more than an image's width or height outside the image (near
+        // the ground, where a few metres of bias turn the line of sight by tens of degrees)
+        // cannot be linearised about: no prediction.
+        let (cu, cv) = (self.centre_px[0], self.centre_px[1]);
+        if (pixel.x - cu).abs() > 3.0 * cu || (pixel.y - cv).abs() > 3.0 * cv {
+            return None;
+        }
+        // H = J_π · M[:, 0..2].
+        let j = nalgebra::Matrix2x3::new(f / z, 0.0, -f * x / (z * z), 0.0, f / z, -f * y / (z * z));
+        let h: Matrix2<f32> = j * m.fixed_view::<3, 2>(0, 0);
+        let edge = 1.0 + (x * x + y * y) / (z * z);
+        let att_px = f * self.params.attitude_sigma_rad * edge;
+        let pos_px = f * self.params.position_sigma_m / z;
+        let r = pixel_sigma_px * pixel_sigma_px + att_px * att_px + pos_px * pos_px;
+        Some(Prediction { pixel, h, r })
+    }
+
     /// One detection of `landmark` at `pixel` from the navigation state `s`: the
     /// innovation, its NIS and whether the update was made. `None` when no prediction can
     /// be made (an unknown landmark, the landmark behind the camera, a singular S).
+    ///
+    /// The gate is the EKF's (the innovation and S linearised at the prior b̂). The update
+    /// is the iterated EKF's (Gauss–Newton on the pinhole projection, at most
+    /// [`IEKF_ITERATIONS`] linearisations): b_{i+1} = b̂ + K_i·(z − h(b_i) − H_i·(b̂ − b_i)),
+    /// K_i = P·H_iᵀ·(H_i·P·H_iᵀ + R_i)⁻¹, then the Joseph form with the last K and H.
+    /// From a prior σ of 300 m at a few km of slant range, one linearisation leaves an
+    /// error of tens of metres (the projection bends over the 10–20° a bias of several
+    /// hundred metres subtends), which the next detection, now gated by the collapsed
+    /// covariance, rejects: the filter never acquires (session 20: 10 of the 90 dispersed
+    /// campaign runs flown to the target).
     fn detection(
         &mut self,
         s: &Snapshot,
@@ -532,47 +600,49 @@ impl FixBiasFilter {
             .landmarks_ned_m
             .get(usize::from(landmark))
             .filter(|_| usize::from(landmark) < self.landmark_count)?;
+        let b = self.bias_ne_m;
+        let z_px = Vector2::new(pixel[0], pixel[1]);
+        // The line of sight without bias, once per detection (the iterations move b only).
         let t_b = rotation_g_to_body(&s.euler_payload_rad);
         let m = self.rotation_body_to_camera * t_b;
-        let b = self.bias_ne_m;
-        let p = Vector3::new(
-            s.position_ned_m[0] - b.x,
-            s.position_ned_m[1] - b.y,
-            s.position_ned_m[2],
-        );
-        let r_cam = p + t_b.transpose() * self.p_cam_body_m;
-        let pc = m * (l - r_cam);
-        if pc.z.is_nan() || pc.z <= 1.0 {
-            return None;
-        }
-        let (x, y, z) = (pc.x, pc.y, pc.z);
-        let f = self.focal_px;
-        let predicted = Vector2::new(self.centre_px[0] + f * x / z, self.centre_px[1] + f * y / z);
-        let nu = Vector2::new(pixel[0], pixel[1]) - predicted;
-        // H = J_π · M[:, 0..2].
-        let j = nalgebra::Matrix2x3::new(f / z, 0.0, -f * x / (z * z), 0.0, f / z, -f * y / (z * z));
-        let h: Matrix2<f32> = j * m.fixed_view::<3, 2>(0, 0);
-        let edge = 1.0 + (x * x + y * y) / (z * z);
-        let att_px = f * self.params.attitude_sigma_rad * edge;
-        let pos_px = f * self.params.position_sigma_m / z;
-        let r = pixel_sigma_px * pixel_sigma_px + att_px * att_px + pos_px * pos_px;
-        let r_m = Matrix2::from_diagonal_element(r);
+        let r0 = Vector3::from(s.position_ned_m) + t_b.transpose() * self.p_cam_body_m;
+        let sight = Sight { m, pc0: m * (l - r0) };
+        let first = self.predict(&sight, b, pixel_sigma_px)?;
+        let nu = z_px - first.pixel;
         let pk = self.covariance_m2;
-        let s_m = h * pk * h.transpose() + r_m;
-        let s_inv = s_m.try_inverse()?;
+        let s_inv = (first.h * pk * first.h.transpose() + Matrix2::from_diagonal_element(first.r)).try_inverse()?;
         let nis = (nu.transpose() * s_inv * nu).x;
         if !nis.is_finite() {
             return None;
         }
         let accepted = nis <= self.params.gate_nis;
         if accepted {
-            let k = pk * h.transpose() * s_inv;
-            let new_b = b + k * nu;
+            let mut k = pk * first.h.transpose() * s_inv;
+            let (mut h, mut r) = (first.h, first.r);
+            let mut b_i = b + k * nu;
+            for _ in 1..IEKF_ITERATIONS {
+                let Some(at) = self.predict(&sight, b_i, pixel_sigma_px) else {
+                    break;
+                };
+                let Some(s_inv) = (at.h * pk * at.h.transpose() + Matrix2::from_diagonal_element(at.r)).try_inverse()
+                else {
+                    break;
+                };
+                let k_i = pk * at.h.transpose() * s_inv;
+                let next = b + k_i * (z_px - at.pixel - at.h * (b - b_i));
+                (k, h, r) = (k_i, at.h, at.r);
+                let step = (next - b_i).norm();
+                b_i = next;
+                if !(step > IEKF_TOLERANCE_M) {
+                    break;
+                }
+            }
+            let r_m = Matrix2::from_diagonal_element(r);
             let i_kh = Matrix2::identity() - k * h;
             let new_p = i_kh * pk * i_kh.transpose() + k * r_m * k.transpose();
             let new_p = 0.5 * (new_p + new_p.transpose());
-            if new_b.iter().chain(new_p.iter()).all(|v| v.is_finite()) {
-                self.bias_ne_m = new_b;
+            if b_i.iter().chain(new_p.iter()).all(|v| v.is_finite()) {
+                self.bias_ne_m = b_i;
                 self.covariance_m2 = new_p;
             } else {
                 return None;
