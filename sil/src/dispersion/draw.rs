@@ -51,6 +51,7 @@ pub fn sample(law: &Law, rng: &mut ChaCha8Rng) -> f64 {
             mean + sigma * z
         }
         Law::Uniform { min, max } => min + (max - min) * unit(rng),
+        Law::OneOf { n } => ((n as f64 * unit(rng)).floor()).min(n as f64 - 1.0),
     }
 }
 
@@ -95,6 +96,9 @@ pub fn disperse(
     let result = (|| {
         let mut tree = nominal_tree(&loaded.scenario)?;
         for (r, &x) in resolved.iter().zip(&values) {
+            if matches!(r.law, Law::OneOf { .. }) {
+                continue;
+            }
             let slot = lookup_mut(&mut tree, &r.path).map_err(|(m, _)| m)?;
             *slot = if r.integer {
                 Value::Integer(x as i64)
@@ -108,10 +112,23 @@ pub fn disperse(
         scenario.validate().map_err(|v| {
             format!("the dispersed scenario is invalid: {v} (narrow the dispersion, e.g. with `truncate_sigma`)")
         })?;
+        plant::faults::validate_all(&scenario.fault).map_err(|e| {
+            format!("the dispersed scenario's faults are invalid: {e} (narrow the dispersion of the fault's numbers)")
+        })?;
         // The values as flown (an f32 parameter is rounded to f32).
         let mut flown = nominal_tree(&scenario)?;
         for (d, r) in drawn.iter_mut().zip(resolved) {
+            if matches!(r.law, Law::OneOf { .. }) {
+                continue;
+            }
             d.value = number_at(&mut flown, &r.path).map_err(|(m, _)| m)?.0;
+        }
+        // One [[fault]] table kept, after the numeric dispersions of the tables.
+        for (d, r) in drawn.iter().zip(resolved) {
+            if matches!(r.law, Law::OneOf { .. }) {
+                let kept = scenario.fault.get(d.value as usize).cloned().ok_or("the fault drawn is not in the scenario")?;
+                scenario.fault = vec![kept];
+            }
         }
         scenario.dispersion.clone_from(&loaded.scenario.dispersion);
         Ok(LoadedScenario {

@@ -27,6 +27,20 @@
 //! in declaration order. Normal: Marsaglia's polar method (only `sqrt` and `libm::log`,
 //! so the draws are the same on every platform), rejection beyond `truncate_sigma`.
 //! Uniform: `min + (max − min)·u`, u = 53 random bits / 2⁵³.
+//!
+//! Faults (issue 22, docs/faults.md): a `[[fault]]` table's numbers disperse like any key
+//! (`key = "fault[0].start_s"`), and
+//!
+//! ```toml
+//! [[dispersion]]
+//! key = "fault"
+//! distribution = "one_of"     # one [[fault]] table per run, uniformly: ⌊n·u⌋
+//! ```
+//!
+//! keeps one of the scenario's `[[fault]]` tables per run (drawn after the numeric
+//! dispersions of the tables, which refer to them by their index in the file); the run's
+//! drawn value is the index kept, its nominal value the number of tables. `sil run` flies
+//! every table.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +69,9 @@ pub enum Distribution {
     Normal,
     /// Uniform: `min` and `max`, or `half_width_pct` around the nominal value.
     Uniform,
+    /// `key = "fault"` only: one of the scenario's `[[fault]]` tables flies per run, each
+    /// with the same probability (the others are removed for that run).
+    OneOf,
 }
 
 /// One `[[dispersion]]` table as written in the file.
@@ -104,6 +121,11 @@ pub enum Law {
         min: f64,
         /// Upper bound.
         max: f64,
+    },
+    /// One index of `0..n`, each with probability 1/n.
+    OneOf {
+        /// How many to choose from (≥ 1).
+        n: usize,
     },
 }
 

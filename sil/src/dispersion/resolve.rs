@@ -10,7 +10,7 @@ use super::{
 };
 
 /// Check one entry against the nominal tree and turn it into a [`Resolved`].
-fn resolve(index: usize, d: &Dispersion, tree: &mut Value) -> Result<Resolved, DispersionError> {
+fn resolve(index: usize, d: &Dispersion, tree: &mut Value, fault_count: usize) -> Result<Resolved, DispersionError> {
     let fail = |field: &'static str, message: String, help: String| DispersionError {
         index,
         field,
@@ -26,6 +26,10 @@ fn resolve(index: usize, d: &Dispersion, tree: &mut Value) -> Result<Resolved, D
                 .to_owned(),
         )
     })?;
+    let is_fault_choice = path == [PathSegment::Key("fault".to_owned())];
+    if d.distribution == Distribution::OneOf || is_fault_choice {
+        return resolve_fault_choice(d, &path, fault_count, fail);
+    }
     if matches!(path.first(), Some(PathSegment::Key(k)) if k == "dispersion") {
         return Err(fail(
             "key",
@@ -124,6 +128,7 @@ fn resolve(index: usize, d: &Dispersion, tree: &mut Value) -> Result<Resolved, D
                 truncate_sigma: truncate,
             }
         }
+        Distribution::OneOf => return resolve_fault_choice(d, &path, fault_count, fail),
         Distribution::Uniform => {
             const USE: &str = "`min` and `max`, or `half_width_pct`";
             not_for("sigma", sigma.is_some(), "uniform", USE)?;
@@ -181,6 +186,58 @@ fn resolve(index: usize, d: &Dispersion, tree: &mut Value) -> Result<Resolved, D
     })
 }
 
+/// `distribution = "one_of"` on `key = "fault"`: one `[[fault]]` table per run.
+fn resolve_fault_choice(
+    d: &Dispersion,
+    path: &[PathSegment],
+    fault_count: usize,
+    fail: impl Fn(&'static str, String, String) -> DispersionError,
+) -> Result<Resolved, DispersionError> {
+    if d.distribution != Distribution::OneOf {
+        return Err(fail(
+            "distribution",
+            "`fault` (the list of [[fault]] tables) is not a number".to_owned(),
+            "use `distribution = \"one_of\"` to fly one of the tables per run, or disperse a number of one, e.g. `fault[0].start_s`".to_owned(),
+        ));
+    }
+    if path != [PathSegment::Key("fault".to_owned())] {
+        return Err(fail(
+            "key",
+            format!("`one_of` chooses among the [[fault]] tables, not `{}`", d.key),
+            "write `key = \"fault\"`".to_owned(),
+        ));
+    }
+    let extra = [
+        ("sigma", d.sigma.is_some()),
+        ("sigma_pct", d.sigma_pct.is_some()),
+        ("truncate_sigma", d.truncate_sigma.is_some()),
+        ("min", d.min.is_some()),
+        ("max", d.max.is_some()),
+        ("half_width_pct", d.half_width_pct.is_some()),
+    ];
+    if let Some((field, _)) = extra.iter().find(|(_, present)| *present) {
+        return Err(fail(
+            field,
+            format!("`{field}` does not apply to a one_of distribution"),
+            format!("remove `{field}`; `one_of` takes no parameter"),
+        ));
+    }
+    if fault_count == 0 {
+        return Err(fail(
+            "key",
+            "the scenario has no [[fault]] table to choose from".to_owned(),
+            "add the [[fault]] tables the campaign chooses among".to_owned(),
+        ));
+    }
+    Ok(Resolved {
+        key: d.key.clone(),
+        path: path.to_vec(),
+        nominal: fault_count as f64,
+        integer: true,
+        law: Law::OneOf { n: fault_count },
+    })
+}
+
 /// Check every `[[dispersion]]` entry of `scenario` (keys exist and are numeric, laws are
 /// complete and valid, no key twice) and resolve them, in declaration order.
 pub fn resolve_all(scenario: &Scenario) -> Result<Vec<Resolved>, DispersionError> {
@@ -196,7 +253,7 @@ pub fn resolve_all(scenario: &Scenario) -> Result<Vec<Resolved>, DispersionError
     })?;
     let mut out: Vec<Resolved> = Vec::with_capacity(scenario.dispersion.len());
     for (i, d) in scenario.dispersion.iter().enumerate() {
-        let r = resolve(i, d, &mut tree)?;
+        let r = resolve(i, d, &mut tree, scenario.fault.len())?;
         if let Some(j) = out.iter().position(|o| o.path == r.path) {
             return Err(DispersionError {
                 index: i,
