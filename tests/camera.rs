@@ -4,35 +4,7 @@
 //! `landing_site_dispersed_camera` campaign (the 200-run ones are in `tests/campaigns.rs`,
 //! `make test-campaigns`).
 
-use sil::summary::Summary;
-use system_tests::{builtin, fly};
-
-/// Fly `name` for each seed, two at a time (one per core), in seed order.
-fn fly_seeds(name: &str, seeds: &[u64]) -> Vec<Summary> {
-    let sc = builtin(name);
-    let mut out = Vec::new();
-    for pair in seeds.chunks(2) {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = pair
-                .iter()
-                .map(|&seed| {
-                    let sc = &sc;
-                    s.spawn(move || fly(sc, seed, None).summary)
-                })
-                .collect();
-            for h in handles {
-                out.push(h.join().unwrap());
-            }
-        });
-    }
-    out
-}
-
-fn miss(s: &Summary) -> f64 {
-    s.landing
-        .miss_distance_m
-        .unwrap_or_else(|| panic!("seed {}: no miss distance", s.seed))
-}
+use system_tests::{builtin, fly_seeds, miss};
 
 /// The camera off, the fix's bias decides the miss: each seed lands within half the bias of
 /// "the bias away" (the guidance error of `landing_site` adds to it: seeds 0–5 miss by

@@ -213,6 +213,25 @@ fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
     assert!(get("miss_p95_m") <= 300.0);
 }
 
+/// 200 runs of the landing campaign `name` (base seed 0, every core), its aggregate
+/// printed under `label`: a getter of the aggregate's numbers.
+fn landing_campaign(name: &str, label: &str) -> impl Fn(&str) -> f64 {
+    let dir = tempfile::tempdir().unwrap();
+    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+    let agg = system_tests::campaign(&builtin(name), 0, 200, jobs, dir.path(), true);
+    let get = move |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
+    eprintln!(
+        "{label}: CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m; {} retargeted, {} within 1 km",
+        get("miss_cep50_m"),
+        get("miss_cep90_m"),
+        get("miss_p95_m"),
+        get("miss_max_m"),
+        get("runs_retargeted"),
+        get("runs_within_1km"),
+    );
+    get
+}
+
 /// Issue 21: 200 runs of `landing_site_dispersed_biased_fix` (the draws of
 /// `landing_site_dispersed` plus a 300 m 1-σ fix bias per axis, camera off): the fix bias
 /// decides the miss. The radial bias of two 300 m axes has a median of 300·√(2 ln 2) =
@@ -221,25 +240,7 @@ fn landing_site_dispersed_over_200_runs_lands_within_1_km_or_retargets() {
 #[test]
 #[ignore = "200 whole descents, ≈ 10 min on 2 cores: make test-campaigns"]
 fn with_a_biased_fix_and_no_camera_the_dispersed_cep50_is_the_bias() {
-    let dir = tempfile::tempdir().unwrap();
-    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
-    let agg = system_tests::campaign(
-        &builtin("landing_site_dispersed_biased_fix"),
-        0,
-        200,
-        jobs,
-        dir.path(),
-        true,
-    );
-    let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
-    eprintln!(
-        "biased fix: CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m; {} retargeted",
-        get("miss_cep50_m"),
-        get("miss_cep90_m"),
-        get("miss_p95_m"),
-        get("miss_max_m"),
-        get("runs_retargeted"),
-    );
+    let get = landing_campaign("landing_site_dispersed_biased_fix", "biased fix");
     assert_eq!(get("runs_with_miss"), 200.0);
     let median_bias_m = 300.0 * (2.0 * std::f64::consts::LN_2).sqrt();
     let ratio = get("miss_cep50_m") / median_bias_m;
@@ -256,26 +257,7 @@ fn with_a_biased_fix_and_no_camera_the_dispersed_cep50_is_the_bias() {
 #[test]
 #[ignore = "200 whole descents, ≈ 7 min on 2 cores: make test-campaigns"]
 fn with_the_camera_the_dispersed_campaign_lands_as_on_the_ideal_fix() {
-    let dir = tempfile::tempdir().unwrap();
-    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
-    let agg = system_tests::campaign(
-        &builtin("landing_site_dispersed_camera"),
-        0,
-        200,
-        jobs,
-        dir.path(),
-        true,
-    );
-    let get = |k: &str| agg[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", agg[k]));
-    eprintln!(
-        "camera: CEP50 {:.0} m, CEP90 {:.0} m, P95 {:.0} m, max {:.0} m; {} retargeted, {} within 1 km",
-        get("miss_cep50_m"),
-        get("miss_cep90_m"),
-        get("miss_p95_m"),
-        get("miss_max_m"),
-        get("runs_retargeted"),
-        get("runs_within_1km"),
-    );
+    let get = landing_campaign("landing_site_dispersed_camera", "camera");
     assert_eq!(get("runs_with_miss"), 200.0);
     assert!(get("runs_within_1km") + get("runs_retargeted") >= 200.0);
     assert!(get("miss_cep50_m") < 1.5 * 76.0);

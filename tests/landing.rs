@@ -6,36 +6,7 @@
 //! for the run-to-run spread; the issue's own bounds (every `landing_site` seed < 50 m,
 //! CEP50 ≤ 75 m) are in the `#[ignore]`d tests at the end, open until the law meets them.
 
-use sil::summary::Summary;
-use system_tests::{builtin, fly, inline};
-
-/// Fly `name` for each seed, two at a time (one per core), returning the summaries in
-/// seed order.
-fn fly_seeds(name: &str, seeds: &[u64]) -> Vec<Summary> {
-    let sc = builtin(name);
-    let mut out: Vec<(u64, Summary)> = Vec::new();
-    for pair in seeds.chunks(2) {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = pair
-                .iter()
-                .map(|&seed| {
-                    let sc = &sc;
-                    s.spawn(move || (seed, fly(sc, seed, None).summary))
-                })
-                .collect();
-            for h in handles {
-                out.push(h.join().unwrap());
-            }
-        });
-    }
-    out.into_iter().map(|(_, s)| s).collect()
-}
-
-fn miss(s: &Summary) -> f64 {
-    s.landing
-        .miss_distance_m
-        .unwrap_or_else(|| panic!("seed {}: no miss distance", s.seed))
-}
+use system_tests::{builtin, fly, fly_seeds, inline, miss};
 
 #[test]
 fn landing_site_seeds_0_to_5_land_near_the_target_into_the_wind() {

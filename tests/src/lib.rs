@@ -35,6 +35,37 @@ pub fn fly(sc: &LoadedScenario, seed: u64, out: Option<&Path>) -> RunOutput {
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Fly the built-in `name` for each seed, two at a time (one per core), returning the
+/// summaries in seed order.
+#[must_use]
+pub fn fly_seeds(name: &str, seeds: &[u64]) -> Vec<sil::summary::Summary> {
+    let sc = builtin(name);
+    let mut out = Vec::new();
+    for pair in seeds.chunks(2) {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = pair
+                .iter()
+                .map(|&seed| {
+                    let sc = &sc;
+                    s.spawn(move || fly(sc, seed, None).summary)
+                })
+                .collect();
+            for h in handles {
+                out.push(h.join().unwrap());
+            }
+        });
+    }
+    out
+}
+
+/// \[m\] The miss distance of a landing run (panics, naming the seed, without one).
+#[must_use]
+pub fn miss(s: &sil::summary::Summary) -> f64 {
+    s.landing
+        .miss_distance_m
+        .unwrap_or_else(|| panic!("seed {}: no miss distance", s.seed))
+}
+
 /// Relative deviation |ours − reference| / |reference|.
 #[must_use]
 pub fn rel(ours: f64, reference: f64) -> f64 {

@@ -633,7 +633,7 @@ impl FixBiasFilter {
                 (k, h, r) = (k_i, at.h, at.r);
                 let step = (next - b_i).norm();
                 b_i = next;
-                if !(step > IEKF_TOLERANCE_M) {
+                if step.is_nan() || step <= IEKF_TOLERANCE_M {
                     break;
                 }
             }

@@ -126,7 +126,11 @@ pub fn disperse(
         // One [[fault]] table kept, after the numeric dispersions of the tables.
         for (d, r) in drawn.iter().zip(resolved) {
             if matches!(r.law, Law::OneOf { .. }) {
-                let kept = scenario.fault.get(d.value as usize).cloned().ok_or("the fault drawn is not in the scenario")?;
+                let kept = scenario
+                    .fault
+                    .get(d.value as usize)
+                    .cloned()
+                    .ok_or("the fault drawn is not in the scenario")?;
                 scenario.fault = vec![kept];
             }
         }
