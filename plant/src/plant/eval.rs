@@ -110,6 +110,8 @@ impl Plant {
         }
         let act = &p.actuators;
         let faults = &self.actuator_faults;
+        // Once per evaluation: the nominal motor equations unless something fails.
+        let any_fault = faults.any();
         let mut deflection = [
             act.effective_deflection_m(x.pulley_angle_rad[LEFT]),
             act.effective_deflection_m(x.pulley_angle_rad[RIGHT]),
@@ -166,7 +168,7 @@ impl Plant {
                     &t_b,
                 );
                 let e = act.applied_voltage_v(self.held.supply_voltage_v[side]);
-                let (di, dw, dth) = if faults.any() {
+                let (di, dw, dth) = if any_fault {
                     motor_derivatives_with_faults(act, faults, side, x, e, f)
                 } else {
                     act.motor_derivatives(x.motor_current_a[side], x.pulley_rate_radps[side], e, f)
